@@ -4,6 +4,8 @@
 //   finalise. Errors print one line saying what is wrong and give a non-zero exit status.
 #include <petscsys.h>
 
+#include "sphark/startup.hpp"
+
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -66,6 +68,7 @@ int main(int argc, char **argv) {
   int pargc = argc - 1;
   char **pargv = args.data();
 
+  sphark::PrepareSingletonMpi();  // a fast MPI_Init when no launcher started us
   PetscErrorCode ierr = PetscInitialize(&pargc, &pargv, nullptr, nullptr);
   if (ierr) return 1;
   ierr = sphark::cli::InstallErrorHandler();
