@@ -52,7 +52,18 @@ target_link_libraries(sphark PUBLIC
   SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecpetsc SUNDIALS::sunnonlinsolfixedpoint
   SUNDIALS::sunlinsolspgmr
   Eigen3::Eigen ${HDF5_C_LIBRARIES} MPI::MPI_CXX MPI::MPI_C OpenMP::OpenMP_CXX)
-target_compile_options(sphark PRIVATE -Wall -Wextra -Wpedantic)
+# -ffp-contract=off: no fused multiply-adds behind the code's back (GCC contracts a * b + c in
+# C++ even in ISO mode once FMA is available, e.g. with SPHARK_NATIVE); the exactness arguments
+# of the neighbour search rely on every operation being rounded as written.
+# -fno-math-errno: sqrt need not set errno, so the pair loops vectorise (results unchanged).
+target_compile_options(sphark PRIVATE -Wall -Wextra -Wpedantic -fno-math-errno)
+target_compile_options(sphark PUBLIC -ffp-contract=off)  # also for the inline code of the headers
+# The pair loops: comparisons and selects may be computed for every lane (no FP traps are
+# assumed: the loops never compute on padding, and no lane divides by zero), so they vectorise.
+set_source_files_properties(
+  ${PROJECT_SOURCE_DIR}/src/physics/hydro_forces.cpp
+  ${PROJECT_SOURCE_DIR}/src/physics/hydro_smoothing_length.cpp
+  PROPERTIES COMPILE_OPTIONS "-fno-trapping-math")
 if(SPHARK_NATIVE)
   target_compile_options(sphark PUBLIC -march=native)
 endif()

@@ -7,10 +7,12 @@
 // (Monaghan 1997, J. Comput. Phys. 136, 298) with an optional Balsara (1995) switch;
 // artificial conductivity (Price 2008, J. Comput. Phys. 227, 10040). Kernel support radius h.
 //
-// F is a pure function of Y: every call recomputes h and all auxiliaries from Y alone. The
-// neighbour structure (Verlet lists with a skin, include/sphark/verlet_list.hpp) is reused
-// between calls while the skin criterion allows, which changes the cost and nothing else: every
-// sum runs over the particles that a fresh search would find, in the same (index) order.
+// F is a function of Y: every call recomputes h and all auxiliaries from Y. What a call keeps
+// for the next changes the cost, and the result only within the h tolerance: the Verlet lists
+// with a skin (include/sphark/verlet_list.hpp) are reused while the skin criterion allows, and
+// each h solve starts from the h of the previous call. Two calls at the same Y agree to within
+// 10 -sph_h_tol relative, whatever was evaluated in between (tested); results do not depend
+// on the number of threads. ResetHistory() makes the next call start afresh.
 #pragma once
 
 #include <petscsys.h>
@@ -103,12 +105,19 @@ class Hydro {
   // Number of (re)builds of the neighbour structure so far (statistics only).
   PetscInt rebuilds() const { return verlet_.builds(); }
 
+  // Forgets what earlier calls left for the next one (Verlet lists, h guesses): the next call
+  // starts afresh, as the first after Setup. A checkpoint calls it, so that the resumed run and
+  // the uninterrupted one evaluate the same F from there on.
+  void ResetHistory();
+
   // The neighbour structure of the most recent Rhs/Auxiliaries/CflTimeStep evaluation, for
   // modules that add pair terms without a second search (e.g. the implicit physics):
   // gather(a) = {b : r_ab < h_a}, scatter(a) = {b : r_ab < h_b} (a itself included in both),
-  // the positions wrapped into the box (3 per particle) and the box.
-  const NeighbourList &gather() const { return gather_; }
-  const NeighbourList &scatter() const { return scatter_; }
+  // the positions wrapped into the box (3 per particle) and the box. The two lists are built
+  // on the first request after an evaluation (a run that needs none builds none); a list's
+  // order is that of the Verlet list, not sorted.
+  const NeighbourList &gather() const;
+  const NeighbourList &scatter() const;
   const std::vector<double> &wrapped_positions() const { return xw_; }
   const Box &box() const { return box_; }
   // Number of neighbour-structure evaluations so far: changes whenever the structure above does.
@@ -117,26 +126,30 @@ class Hydro {
  private:
   PetscErrorCode DensityPass(const double *y);
   PetscErrorCode RebuildNeighbours(bool have_h);
-  PetscErrorCode SolveSmoothingLength(PetscInt a, int thread, double h_guess, double d_max);
-  template <int D, class Profile>
-  PetscErrorCode SolveSmoothingLengthT(PetscInt a, int thread, double h_guess, double d_max);
-  void ListCandidates(PetscInt a, int thread, double radius, double d_max);
   void SpaceFillingOrder();
-  void AssembleNeighbourLists(bool gather_flags_set);
   void ParticleState(const double *y);
-  void ForcePass(const double *y, double *f);
+  PetscErrorCode SignalVelocities(const double *y);
+  void BuildPairLists() const;
+  // The h solve of one particle (src/physics/hydro_smoothing_length.cpp) and the force pass
+  // (src/physics/hydro_forces.cpp) for this dimension and kernel, the profile a compile-time
+  // template parameter (src/kernels/kernel_fixed.hpp); Setup binds them once.
+  void BindSmoothingLength();
+  void BindForcePass();
+  template <int D, class Profile>
+  PetscErrorCode SolveSmoothingLengthT(PetscInt a, int thread, double h_guess);
   template <int D, class Profile>
   void ForcePassT(const double *y, double *f);
-  void BindKernelPasses();
+  template <int D, class Profile>
+  void BalsaraT(const double *y);
+  void ListCandidates(PetscInt a, int thread, double radius);
 
   HydroOptions opts_;
   Box box_;
   StateLayout layout_;
   Kernel kernel_;
-  // The h solve and the force pass for this dimension and kernel (profile as a compile-time
-  // template parameter, src/kernels/kernel_fixed.hpp), chosen once by Setup.
-  PetscErrorCode (Hydro::*solve_)(PetscInt, int, double, double) = nullptr;
+  PetscErrorCode (Hydro::*solve_)(PetscInt, int, double) = nullptr;
   void (Hydro::*force_)(const double *, double *) = nullptr;
+  void (Hydro::*balsara_pass_)(const double *) = nullptr;
   double eta_ = 0;
   double eta_d_ = 0;         // eta^d
   bool smooth_edge_ = false; // kernel C^1 at q = 1: the h solve may stop one step earlier
@@ -146,33 +159,38 @@ class Hydro {
   PetscInt geometry_count_ = 0;
   std::vector<double> mass_;
 
-  // The neighbour structure, kept between calls (see DensityPass).
+  // What one call leaves for the next (see DensityPass).
   VerletList verlet_;
-  bool h_valid_ = false;                    // aux_.h holds the h of the last call
+  bool h_valid_ = false;                    // aux_.h holds the converged h of the last call
   std::vector<double> radius_;              // list radii of a rebuild
-  std::vector<std::uint8_t> flags_;         // per list entry: 1 gather (r < h_a), 2 scatter (r < h_b)
-  std::vector<std::uint8_t> gather_flag_;   // per list entry: r < h_a, set by the h solve
+  double skin_ = 0.2;                       // the skin of the current lists (x h)
+  double step_move_ = 0;                    // largest move per call since the build, x h (skin choice)
+  PetscInt calls_since_build_ = 0;
 
   // Work arrays, overwritten by every call.
   std::vector<double> xw_;                  // wrapped positions, 3 per particle
   std::vector<double> xraw_;                // the same unwrapped (Y's), for the skin test
+  std::vector<double> disp_;                // displacement since the build, per particle
+  double d_max_ = 0;                        // the largest
   HydroAuxiliaries aux_;
   std::vector<double> pfac_;                // P_a / (Omega_a rho_a^2)
   std::vector<double> balsara_;             // Balsara factor per particle (1 without switch)
   std::vector<double> energy_;              // specific internal energy used by F
   std::vector<double> inv_h_, dwscale_;     // 1/h_a and sigma / h_a^(d+1) (dW/dr = dwscale f')
-  NeighbourList gather_;                    // b with r_ab < h_a (a itself included)
-  NeighbourList scatter_;                   // b with r_ab < h_b (transpose of gather_)
-  std::vector<PetscInt> count_, fill_;      // gather and scatter list lengths
+  mutable NeighbourList gather_;            // b with r_ab < h_a (a itself included), on request
+  mutable NeighbourList scatter_;           // b with r_ab < h_b (transpose of gather_)
+  mutable bool pair_lists_valid_ = false;
   std::vector<PetscInt> order_;             // particles along a space-filling curve
   std::vector<std::uint64_t> keys_;         // their Morton keys
   std::vector<double> rhs_state_;           // the Y of the last Rhs call (for CflTimeStep)
   bool rhs_state_valid_ = false;            // work arrays still describe rhs_state_
   struct ThreadWork {
-    std::vector<PetscInt> cand;             // candidate neighbours of one particle, by index
+    std::vector<PetscInt> cand;             // candidates of one particle from the tree
     std::vector<double> cand_r;             // their distances
     std::vector<double> list_r;             // distances to the particles of one Verlet list
     std::vector<double> work_r, work_m;     // distances and masses of those inside the work radius
+    std::vector<PetscInt> pair_b;           // the force pass: one particle's pairs ...
+    std::vector<double> pair_dx, pair_r;    // ... their separations (3 each) and distances
     std::vector<PetscInt> knn_index;        // k-NN buffers of a rebuild's radius estimate
     std::vector<double> knn_r2, scratch;
     bool uncovered = false;                 // some h outgrew its Verlet list

@@ -109,6 +109,16 @@ class KdTree {
   // reallocating it.
   PetscErrorCode WithinAll(const double *radius, NeighbourList *list) const;
 
+  // Symmetric radius lists (the Verlet lists of include/sphark/verlet_list.hpp): for every
+  // particle i, every j with distance2(x_i, x_j) < max(R_i, R_j)^2, i itself included, with
+  // R = radius[original index]; in CSR form by original index (offset has n + 1 entries). A
+  // list is in the tree order of its members (deterministic: it depends on the tree alone), not
+  // sorted. Leaf by leaf, threaded: a leaf finds the leaves within reach of its bounding box
+  // once; its points then test those leaves' points two at a time (SSE2). Errors if a radius is
+  // not positive and finite.
+  PetscErrorCode SymmetricWithin(const double *radius, std::vector<PetscInt> *offset,
+                                 std::vector<PetscInt> *index) const;
+
  private:
   struct Node {
     // Bounding boxes of the two children, interleaved for SSE2 ([axis][0] left, [1] right), so
@@ -176,6 +186,14 @@ class KdTree {
   PetscErrorCode KNearestAllT(PetscInt k, PetscInt *index, double *r2) const;
   template <int D>
   PetscErrorCode WithinAllT(const double *radius, NeighbourList *list) const;
+  template <int D>
+  PetscErrorCode SymmetricWithinT(const double *radius, std::vector<PetscInt> *offset,
+                                  std::vector<PetscInt> *index) const;
+  // Squared minimum-image gap between the bounding boxes of two nodes (0 if they overlap): a
+  // lower bound of the squared distance between any of their points, up to rounding (callers
+  // add a margin).
+  template <int D>
+  double BoxGap2T(const Node &a, const Node &b) const;
   // Squared half of the shortest periodic side (+inf if no axis is periodic), and that axis.
   double HalfPeriod2(int *axis) const;
 

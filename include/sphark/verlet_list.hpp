@@ -2,19 +2,17 @@
 //
 // Verlet (1967, Phys. Rev. 159, 98): list for every particle the particles within its search
 // radius R_a = (1 + skin) h_a at the time of the build, and reuse the lists while no pair can
-// have come closer than the lists allow. With the largest displacement since the build d_max
-// (of the unwrapped positions: an upper bound of the move on the torus), the triangle
-// inequality gives |r_ab(now) - r_ab(build)| <= 2 d_max, so list(a) holds every b with
-// r_ab(now) < R_a - 2 d_max: the "skin criterion" (Allen & Tildesley, Computer Simulation of
-// Liquids, 1987, §5.3.1) with per-particle radii.
+// have come closer than the lists allow. With d_a the displacement of particle a since the
+// build (of the unwrapped positions: an upper bound of the move on the torus) and d_max the
+// largest, the triangle inequality gives r_ab(now) >= r_ab(build) - d_a - d_b, so list(a)
+// holds every b with r_ab(now) < R_a - d_a - d_max: the "skin criterion" (Allen & Tildesley,
+// Computer Simulation of Liquids, 1987, §5.3.1) with per-particle radii and displacements.
 //
 // The lists are symmetric, list(a) = {b : r_ab < max(R_a, R_b)} at the build (a included),
 // so that both halves of an SPH pair sum — b inside h_a ("gather") and a inside h_b
-// ("scatter") — are found in list(a) alone. Every list is sorted by particle index: a sum over
-// a list filtered by a current distance criterion adds the same terms in the same order as a
-// sum over the same criterion from any other (fresh) list, so results do not depend on when
-// the lists were built. The k-d tree over the build positions is kept for the rare particle
-// that needs more than its list (ForEachNear).
+// ("scatter") — are found in list(a) alone. A list's order is that of the k-d tree over the
+// build positions (KdTree::SymmetricWithin): deterministic, not sorted by index. The tree is
+// kept for the rare particle that needs more than its list (ForEachNear).
 #pragma once
 
 #include <petscsys.h>
@@ -42,15 +40,16 @@ class VerletList {
   const std::vector<double> &radius() const { return radius_; }
   PetscInt builds() const { return builds_; }
 
-  // The largest displacement of the unwrapped positions raw (3 per particle) from those of the
-  // build: an upper bound of the distance moved on the torus however far a particle went (a
-  // minimum-image displacement would read a move by a whole period as none). Threaded.
-  double MaxDisplacement(const double *raw) const;
+  // The displacement of every particle's unwrapped position raw (3 per particle) from that of
+  // the build, into disp[0..n), and the largest: an upper bound of the distance moved on the
+  // torus however far a particle went (a minimum-image displacement would read a move by a
+  // whole period as none). Threaded.
+  double Displacements(const double *raw, double *disp) const;
 
-  // The radius within which list(a) holds every particle, once each has moved at most d_max:
-  // R_a - 2 d_max, less a margin for the rounding of the distances.
-  double Coverage(PetscInt a, double d_max) const {
-    return radius_[a] * (1 - 1e-9) - 2 * d_max * (1 + 1e-9) - margin_;
+  // The radius within which list(a) holds every particle, once a has moved d_a and every
+  // particle at most d_max: R_a - d_a - d_max, less a margin for the rounding of the distances.
+  double Coverage(PetscInt a, double d_a, double d_max) const {
+    return radius_[a] * (1 - 1e-9) - (d_a + d_max) * (1 + 1e-9) - margin_;
   }
 
   // list(a): begin and end in the index array.
@@ -58,10 +57,6 @@ class VerletList {
   const PetscInt *end(PetscInt a) const { return index_.data() + offset_[a + 1]; }
   PetscInt offset(PetscInt a) const { return offset_[a]; }
   PetscInt entries() const { return offset_.empty() ? 0 : offset_[n_]; }
-  // The entry of list(b) that holds a, for the entry e of list(a) that holds b (the lists are
-  // symmetric): a pair's two entries, so that a flag set from one side can be read from the other.
-  PetscInt partner(PetscInt e) const { return partner_[e]; }
-
   // Calls visit(j) for a superset of the particles j within `radius` of particle a at
   // positions displaced by at most d_max from the build (every j with r_aj(now) < radius), in
   // any order: a query of the kept tree at the build position of a.
@@ -81,16 +76,7 @@ class VerletList {
   std::vector<double> x0_;       // build positions, 3 per particle
   std::vector<double> raw0_;     // the same unwrapped
   std::vector<double> radius_;   // R_a
-  std::vector<PetscInt> offset_, index_;  // the lists, CSR, each sorted by index
-  std::vector<PetscInt> partner_;         // per entry, the pair's entry in the other list
-  // Work of BuildLists, kept for the next build.
-  std::vector<PetscInt> count_, extra_, cursor_;
-  struct ThreadBuffer {
-    std::vector<PetscInt> list;
-  };
-  std::vector<ThreadBuffer> buffers_;
-  std::vector<int> owner_;
-  std::vector<PetscInt> where_;
+  std::vector<PetscInt> offset_, index_;  // the lists, CSR, in tree order
 };
 
 }  // namespace sphark

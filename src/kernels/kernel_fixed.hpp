@@ -35,6 +35,16 @@ class FixedProfile {
     Branch<0>(q, f, dfdq);
   }
 
+  // The same values without branches: every branch's polynomial is evaluated and the right one
+  // selected, so a loop over many q vectorises (the polynomial of a branch outside its range is
+  // finite and discarded). Bit-identical to operator().
+  static void Blend(double q, double *f, double *dfdq) {
+    double fv = 0.0, dv = 0.0;
+    Select<kProfile.nbranch - 1>(q, &fv, &dv);
+    *f = fv;
+    *dfdq = dv;
+  }
+
  private:
   static constexpr const KernelProfile &kProfile = detail::kKernelTable[I].profile[D - 1];
   static_assert(detail::kKernelTable[I].gaussian_width == 0, "not a polynomial table");
@@ -47,6 +57,17 @@ class FixedProfile {
       if (!(q < kProfile.branch[B].q_end)) return Branch<B + 1>(q, f, dfdq);
     }
     Horner<B>(q, f, dfdq);
+  }
+
+  // Branches B, B-1, ..., 0 over the value for q >= their end (0 beyond the support).
+  template <int B>
+  static void Select(double q, double *f, double *dfdq) {
+    double fb, db;
+    Horner<B>(q, &fb, &db);
+    const bool inside = q < kProfile.branch[B].q_end;
+    *f = inside ? fb : *f;
+    *dfdq = inside ? db : *dfdq;
+    if constexpr (B > 0) Select<B - 1>(q, f, dfdq);
   }
 
   // Horner in t = q - q0 for the value and, alongside, its derivative (Kernel::Profile's loop).
@@ -71,6 +92,8 @@ class RuntimeProfile {
  public:
   explicit RuntimeProfile(const Kernel &kernel) : kernel_(kernel) {}
   void operator()(double q, double *f, double *dfdq) const { kernel_.profile(q, f, dfdq); }
+  // Not vectorisable (exp): the same call.
+  void Blend(double q, double *f, double *dfdq) const { kernel_.profile(q, f, dfdq); }
 
  private:
   Kernel kernel_;

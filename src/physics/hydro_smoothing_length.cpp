@@ -1,0 +1,277 @@
+// The smoothing-length solve of the SPH right-hand side (include/sphark/hydro.hpp): per particle,
+// h and rho by Newton-Raphson on
+//   G(x) = rho(h) h^d - m_a eta^d = 0,  x = h^d,  rho(h) = sum_b m_b W(r_ab, h)
+// (Price 2012, J. Comput. Phys. 231, 759, eqs. 10 and 26-29; in x = h^d, G is linear where rho
+// does not vary with h), with a bracketing fallback, and the grad-h term
+// Omega_a = 1 + h_a/(d rho_a) drho_a/dh_a (eq. 27). The starting guesses: the h of the previous
+// call where there is one; otherwise particles are taken along a Morton curve in chunks, each
+// chunk's first particle starting from the distance to its k-th nearest neighbour and the
+// others from their predecessor's converged h.
+//
+// The sums run over the particle's Verlet list (distances computed once per call, then the
+// working set within about 1.06 h kept side by side), vectorised; terms beyond the support are
+// exact zeros. Where h outgrows the list, the candidates come from the kept tree.
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <type_traits>
+#include <utility>
+
+#include "kernels/kernel_fixed.hpp"
+#include "physics/hydro_geometry.hpp"
+#include "sphark/hydro.hpp"
+
+namespace sphark {
+
+namespace {
+// The Newton iterations sum over the candidates within this times the current iterate (widened
+// when an iterate passes it): fewer kernel evaluations than the whole list.
+constexpr double kWorkRadius = 1.06;
+
+// The density sums sum_b m_b f(q) and sum_b m_b (d f + q f') at q = r inv_h (the iterations)
+// or q = r / h (Exact: the converged h), over n terms; in units of sigma/h^d and
+// -sigma/h^(d+1). Vectorised.
+template <int D, class Profile, bool Exact>
+inline void DensitySums(const Profile &profile, const double *r, const double *m, size_t n,
+                        double h, double *sum_f, double *sum_dh) {
+  const double inv_h = 1.0 / h;
+  double sf = 0, sd = 0;
+#pragma omp simd reduction(+ : sf, sd)
+  for (size_t c = 0; c < n; ++c) {
+    const double q = Exact ? r[c] / h : r[c] * inv_h;
+    double f, df;
+    profile.Blend(q, &f, &df);
+    sf += m[c] * f;
+    sd += m[c] * (D * f + q * df);
+  }
+  *sum_f = sf;
+  *sum_dh = sd;
+}
+}  // namespace
+
+// The candidates of particle a within `radius` from the tree of the last build, with their
+// current distances (for an h that outgrew its list).
+void Hydro::ListCandidates(PetscInt a, int thread, double radius) {
+  ThreadWork &w = work_[thread];
+  w.cand.clear();
+  verlet_.ForEachNear(a, radius, d_max_, [&](PetscInt j) { w.cand.push_back(j); });
+  w.cand_r.resize(w.cand.size());
+  ListDistances(box_, &xw_[3 * (size_t)a], xw_.data(), w.cand.data(), w.cand.size(), w.cand_r.data());
+}
+
+void Hydro::BindSmoothingLength() {
+  const std::size_t index = &kernel_.shape() - detail::KernelTable().data();
+  auto bind = [&]<int D, std::size_t... I>(std::integral_constant<int, D>, std::index_sequence<I...>) {
+    (void)((index == I ? (solve_ = &Hydro::SolveSmoothingLengthT<D, ProfileFor<I, D>>, true) : false) || ...);
+  };
+  constexpr auto entries = std::make_index_sequence<kKernelTableSize>();
+  switch (box_.dim) {
+    case 1: bind(std::integral_constant<int, 1>(), entries); break;
+    case 2: bind(std::integral_constant<int, 2>(), entries); break;
+    default: bind(std::integral_constant<int, 3>(), entries); break;
+  }
+}
+
+// Newton-Raphson with bisection fallback for h_a from h_guess (<= 0: the distance to the
+// guess_k_-th nearest particle). Those beyond the support add exact zeros, so the result does
+// not depend on how far the candidates reach as long as they cover the support: the iterations
+// widen them whenever needed.
+//   Stopping: with g' Lipschitz, Newton's error after a step s is at most (L / 2 g') s^2, so
+// once |s| <= sqrt(1e-2 h_tol) h the step just taken leaves an error far below h_tol h: this
+// saves the one more sum that waiting for |s| <= h_tol h costs. g' is Lipschitz when the
+// kernel is C^1 up to its support edge (f and f' -> 0 at q = 1: the splines, Wendland); other
+// kernels (top-hat, truncated Gaussian) stop at |s| <= h_tol h. Also stops when the bracket is
+// below the tolerance.
+template <int D, class Profile>
+PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread, double h_guess) {
+  PetscFunctionBeginUser;
+  ThreadWork &w = work_[thread];
+  const Profile profile(kernel_);
+  const double sigma = kernel_.sigma(), m_a = mass_[a];
+  const double step_tol = smooth_edge_ ? std::sqrt(1e-2 * opts_.h_tol) : opts_.h_tol;
+  auto pow_d = [](double x) { return D == 1 ? x : D == 2 ? x * x : x * x * x; };
+  const double list_cover = verlet_.Coverage(a, disp_[a], d_max_);
+  double cover = list_cover;  // every particle within this distance is a candidate
+  bool widened = false;       // candidates from the tree (w.cand) instead of the list
+  // The distances to the particles of the list, once.
+  const PetscInt *list = verlet_.begin(a);
+  const size_t len = verlet_.end(a) - list;
+  if (w.list_r.size() < len) w.list_r.resize(len);
+  ListDistancesT<D>(box_, &xw_[3 * (size_t)a], xw_.data(), list, len, w.list_r.data());
+  auto widen = [&](double radius) {
+    ListCandidates(a, thread, radius);
+    cover = radius;
+    widened = true;
+  };
+  double h = h_guess;
+  if (!(h > 0)) {
+    // The guess_k_-th smallest distance (the particle itself counts, at 0), exact once it lies
+    // within the covered radius.
+    for (int pass = 0;; ++pass) {
+      const size_t k = (size_t)guess_k_;
+      const size_t nc = widened ? w.cand.size() : len;
+      if (nc >= k) {
+        const double *from = widened ? w.cand_r.data() : w.list_r.data();
+        w.scratch.assign(from, from + nc);
+        std::nth_element(w.scratch.begin(), w.scratch.begin() + (k - 1), w.scratch.end());
+        h = w.scratch[k - 1];
+        if (h < cover || (PetscInt)nc == n_) break;
+      }
+      PetscCheck(pass < 60, PETSC_COMM_SELF, PETSC_ERR_PLIB, "No k-NN guess for particle %" PetscInt_FMT, a);
+      widen(2 * std::max(cover, 1e-6 * box_.len[0]));
+    }
+    if (!(h > 0)) h = 1e-6 * box_.len[0];
+  }
+  // The working set: candidates within work_radius (<= cover), with their distances and
+  // masses side by side.
+  double work_radius = 0;
+  size_t work_n = 0;  // its size (w.work_r, w.work_m may be longer)
+  auto select = [&](double radius) {
+    work_radius = radius;
+    const double *from_r = widened ? w.cand_r.data() : w.list_r.data();
+    const PetscInt *from = widened ? w.cand.data() : list;
+    const size_t nfrom = widened ? w.cand.size() : len;
+    if (w.work_r.size() < nfrom) {  // grown, never shrunk: no clearing per call
+      w.work_r.resize(nfrom);
+      w.work_m.resize(nfrom);
+    }
+    double *wr = w.work_r.data(), *wm = w.work_m.data();
+    size_t m = 0;
+    for (size_t c = 0; c < nfrom; ++c) {  // branch-free compaction
+      wr[m] = from_r[c];
+      wm[m] = mass_[from[c]];
+      m += from_r[c] < radius;
+    }
+    work_n = m;
+  };
+  // Makes the working set cover the support of h (q = r (1/h) < 1 implies r < h (1 + 1e-12)).
+  auto cover_support = [&]() {
+    if (h * (1 + 1e-12) < work_radius) return;
+    if (!(h * (1 + 1e-12) < cover)) widen(1.25 * h);
+    select(std::min(cover, kWorkRadius * h));
+  };
+  select(std::min(cover, kWorkRadius * h));
+  double lo = 0, hi = INFINITY;
+  bool converged = false;
+  int newton_steps = 0;   // consecutive Newton steps taken (no bisection in between)
+  double last_step = 0;   // the last one's |h_new - h| / h
+  for (PetscInt it = 0; it < opts_.h_max_iter && !converged; ++it) {
+    cover_support();
+    double sum_f, sum_dh;
+    DensitySums<D, Profile, false>(profile, w.work_r.data(), w.work_m.data(), work_n, h, &sum_f, &sum_dh);
+    const double inv_h = 1.0 / h;
+    const double ihd = pow_d(inv_h);
+    const double rho = sigma * ihd * sum_f, drho = -sigma * ihd * inv_h * sum_dh;
+    const double target = m_a * eta_d_ * ihd;  // m_a (eta/h)^d
+    const double g = rho - target;
+    // Newton on G(x) = x g(h) = rho(h) h^d - m_a eta^d in x = h^d, dG/dx = rho + h/d drho/dh
+    // (= rho Omega): G is linear in x where rho does not vary with h, so this converges in
+    // fewer steps than Newton on g(h), whose m_a eta^d / h^d term is strongly curved.
+    const double dgdx = rho + h / D * drho;
+    const double ratio = 1 - g / dgdx;  // x_new / x
+    double hn = D == 1 ? h * ratio : D == 2 ? h * std::sqrt(ratio) : h * std::cbrt(ratio);
+    const bool newton = dgdx > 0 && ratio > 0;
+    // A Newton step small enough: converged (tested before the bracket: a step that rounds to
+    // nothing would otherwise fail the "inside the bracket" test and become a bisection).
+    const double step = std::fabs(hn - h) / h;
+    // The contraction seen so far: |s_k| ~ K s_(k-1)^2 once Newton converges quadratically, so
+    // the error left after this step is about K s_k^2 = s_k^3 / s_(k-1)^2.
+    const bool contracting =
+        smooth_edge_ && newton_steps > 0 && step < 1e-3 && step < 1e-2 * last_step;
+    const bool small =
+        step <= step_tol ||
+        (contracting && step * step * step <= 1e-2 * opts_.h_tol * last_step * last_step);
+    if (newton && small) {
+      h = hn;
+      converged = true;
+      break;
+    }
+    if (g < 0) lo = std::max(lo, h);
+    else hi = std::min(hi, h);
+    if (!newton || !(hn > lo && hn < hi)) {
+      if (std::isfinite(hi) && lo > 0) hn = 0.5 * (lo + hi);
+      else if (std::isfinite(hi)) hn = 0.5 * hi;
+      else hn = 2 * h;
+      newton_steps = 0;
+    } else {
+      ++newton_steps;
+      last_step = step;
+      // Close to the root: the next iterates stay within a few steps of hn, so a working set
+      // of radius (1 + 4 step) hn covers them (cover_support widens it if not) with fewer
+      // terms beyond the support.
+      const double radius = std::min(cover, (1 + 4 * step + 1e-9) * hn);
+      if (step < 1e-2 && radius < work_radius * (1 - 1e-2)) select(radius);
+    }
+    converged = std::fabs(hn - h) <= opts_.h_tol * h || (hi - lo) <= opts_.h_tol * h;
+    h = hn;
+  }
+  if (!converged) {
+    w.failed = 1;
+    w.failed_particle = a;
+    PetscFunctionReturn(0);
+  }
+  // rho and Omega at the converged h (exact q = r / h).
+  cover_support();
+  double sum_f, sum_dh;
+  DensitySums<D, Profile, true>(profile, w.work_r.data(), w.work_m.data(), work_n, h, &sum_f, &sum_dh);
+  const double ihd = pow_d(1.0 / h);
+  const double rho = sigma * ihd * sum_f, drho = -sigma * ihd / h * sum_dh;
+  aux_.h[a] = h;
+  aux_.rho[a] = rho;
+  aux_.omega[a] = 1 + h / (D * rho) * drho;
+  if (!(h < list_cover)) w.uncovered = true;  // the lists miss pairs of this h: rebuild them
+  PetscFunctionReturn(0);
+}
+
+// Particles sorted along a Morton (Z-order) curve of their wrapped positions, ties by index:
+// a strict total order, so the sorted order does not depend on where the sort starts. It starts
+// from the last order: insertion sort, O(N) for a nearly sorted sequence, falling back to
+// std::sort if that takes too many moves. (Only for calls without guesses from a previous one.)
+void Hydro::SpaceFillingOrder() {
+  const int d = box_.dim;
+  const bool par = n_ >= 4096;
+  double lo[3] = {0, 0, 0}, scale[3] = {0, 0, 0};
+  for (int k = 0; k < d; ++k) {
+    double mn = INFINITY, mx = -INFINITY;
+#pragma omp parallel for schedule(static) reduction(min : mn) reduction(max : mx) if (par)
+    for (PetscInt a = 0; a < n_; ++a) {
+      mn = std::min(mn, xw_[3 * (size_t)a + k]);
+      mx = std::max(mx, xw_[3 * (size_t)a + k]);
+    }
+    lo[k] = mn;
+    scale[k] = mx > mn ? 2097151.0 / (mx - mn) : 0.0;  // 21 bits per axis
+  }
+  auto spread = [](std::uint64_t v) {  // insert two zero bits between the bits of v
+    v &= 0x1fffff;
+    v = (v | v << 32) & 0x1f00000000ffffULL;
+    v = (v | v << 16) & 0x1f0000ff0000ffULL;
+    v = (v | v << 8) & 0x100f00f00f00f00fULL;
+    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+    v = (v | v << 2) & 0x1249249249249249ULL;
+    return v;
+  };
+#pragma omp parallel for schedule(static) if (par)
+  for (PetscInt a = 0; a < n_; ++a) {
+    std::uint64_t key = 0;
+    for (int k = 0; k < d; ++k)
+      key |= spread((std::uint64_t)((xw_[3 * (size_t)a + k] - lo[k]) * scale[k])) << k;
+    keys_[a] = key;
+  }
+  auto before = [&](PetscInt i, PetscInt j) {
+    return keys_[i] != keys_[j] ? keys_[i] < keys_[j] : i < j;
+  };
+  const std::int64_t budget = 8 * (std::int64_t)n_ + 1024;
+  std::int64_t moves = 0;
+  for (PetscInt i = 1; i < n_ && moves <= budget; ++i) {
+    const PetscInt v = order_[i];
+    PetscInt j = i;
+    for (; j > 0 && before(v, order_[j - 1]); --j) order_[j] = order_[j - 1];
+    order_[j] = v;
+    moves += i - j;
+  }
+  if (moves > budget) std::sort(order_.begin(), order_.end(), before);
+}
+
+}  // namespace sphark
