@@ -275,6 +275,13 @@ void ExpectFixedEqualsRuntime() {
         << shape.name << " d=" << D << " q=" << q;
     EXPECT_EQ(std::bit_cast<std::uint64_t>(df0), std::bit_cast<std::uint64_t>(df1))
         << shape.name << " d=" << D << " q=" << q;
+    // The branch-free form of the vectorised loops gives the same bits.
+    double f2, df2;
+    fixed.Blend(q, &f2, &df2);
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(f0), std::bit_cast<std::uint64_t>(f2))
+        << shape.name << " d=" << D << " q=" << q << " (Blend)";
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(df0), std::bit_cast<std::uint64_t>(df2))
+        << shape.name << " d=" << D << " q=" << q << " (Blend)";
   }
 }
 

@@ -308,8 +308,8 @@ PetscErrorCode Hydro::Rhs(const double *y, double *f) {
     (this->*force_)(y, f);
   }
   PetscCall(PetscLogEventEnd(ev_force, 0, 0, 0, 0));
-  // Remember the state: a CFL query at the same Y reuses h and v_sig (bit-identical inputs give
-  // bit-identical results, so this changes nothing but the cost).
+  // Remember the state: a CFL query at the same Y reuses h and v_sig (as a new evaluation
+  // there would, up to the h tolerance).
   std::copy(y, y + (size_t)n_ * layout_.bs, rhs_state_.begin());
   rhs_state_valid_ = true;
   PetscFunctionReturn(0);
