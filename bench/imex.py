@@ -40,7 +40,7 @@ IMEX_TOLS = ["1e-3", "1e-4", "1e-5", "1e-6"]
 
 def run(args, folder):
     cmd = [exe, "run", "-options_file", os.path.join(root, "options", "diffusion1d.opts"),
-           "-scene_n", N, "-snapshot_dir", folder, "-sph_progress", "0", *args]
+           "-scene_n", N, "-snapshot_dir", folder, "-sph_progress", "0", "-snapshot_overwrite", *args]
     p = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
     if p.returncode:
         raise RuntimeError(" ".join(cmd) + "\n" + p.stdout[-600:] + p.stderr[-600:])

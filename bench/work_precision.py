@@ -47,7 +47,7 @@ BS3_CFL = ["0.3", "0.45", "0.6", "0.8"]
 
 def run(opts, args, folder):
     cmd = [exe, "run", "-options_file", os.path.join(root, "options", opts), "-snapshot_dir",
-           folder, "-sph_progress", "0", *args]
+           folder, "-sph_progress", "0", "-snapshot_overwrite", *args]
     p = subprocess.run(cmd, capture_output=True, text=True)
     if p.returncode:
         raise RuntimeError(" ".join(cmd) + "\n" + p.stdout[-600:] + p.stderr[-600:])

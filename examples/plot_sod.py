@@ -17,8 +17,9 @@ The exact solution is this script's own small solver (Toro 2009, "Riemann Solver
 Numerical Methods for Fluid Dynamics", ch. 4): p* from f_L(p) + f_R(p) + u_R - u_L = 0 (eqs.
 4.5-4.8) by bisection to machine precision rather than the Newton iteration of the C++ solver
 (src/scenes/riemann_exact.cpp), u* (eq. 4.9) and the sampling of section 4.5 (eqs. 4.50-4.63).
-When ../shared/reference/sod_exact_t0.2.csv is found beside the repository, the solver is
-first checked against it (and the script fails if it disagrees by more than 1e-12).
+The solver is first checked against tests/data/sod_exact_t0.2.csv of the checkout (written in
+50-digit arithmetic by tests/data/make_sod_reference.py), and the script fails if it disagrees
+by more than 1e-12.
 
 Prints the L1 errors, mean over the particles with |x - x0| < 0.5 of |q_i - q_exact(x_i)|, of
 rho, v_x, P and u, and exits with status 1 if L1(rho) exceeds --max-l1 (0.01): a wrong picture
@@ -38,7 +39,7 @@ import numpy as np  # noqa: E402
 
 SOD_DEFAULTS = {"rho_l": 1.0, "p_l": 1.0, "rho_r": 0.125, "p_r": 0.1, "x0": 1.0, "gamma": 1.4}
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-REFERENCE = os.path.join(REPO_ROOT, "..", "shared", "reference", "sod_exact_t0.2.csv")
+REFERENCE = os.path.join(REPO_ROOT, "tests", "data", "sod_exact_t0.2.csv")
 
 
 # --- Exact Riemann solver (Toro 2009, chapter 4) ---------------------------------------------
@@ -208,15 +209,17 @@ def main():
     png = args.png or args.snapshot.rsplit(".", 1)[0] + ".png"
 
     failed = False
+    shown = os.path.relpath(REFERENCE, REPO_ROOT)  # a path inside the checkout
     if os.path.exists(REFERENCE):
         err, star, n = check_reference(REFERENCE)
-        print(f"Exact solver vs {os.path.normpath(REFERENCE)} ({n} points): max |difference| = {err:.2e}"
+        print(f"Exact solver vs {shown} ({n} points): max |difference| = {err:.2e}"
               f"  (p* = {star[0]:.14f}, u* = {star[1]:.14f})")
         if not err <= 1e-12:
             print("FAILED: the exact solver disagrees with the reference table", file=sys.stderr)
             failed = True
     else:
-        print(f"(reference table {os.path.normpath(REFERENCE)} not found: solver not cross-checked)")
+        print(f"FAILED: the reference table {shown} is missing from the checkout", file=sys.stderr)
+        failed = True
 
     snap, time, dim, box, origin, par = read(args.snapshot)
     sod = sod_parameters(par)

@@ -27,7 +27,7 @@ print("|---|---|---|---|---|---|---|---|---|")
 with tempfile.TemporaryDirectory() as tmp:
     for name, args in families:
         cmd = [exe, "run", "-options_file", os.path.join(root, "options", "sod1d.opts"),
-               "-snapshot_dir", tmp, "-sph_progress", "0", *args, *extra]
+               "-snapshot_dir", tmp, "-sph_progress", "0", "-snapshot_overwrite", *args, *extra]
         out = subprocess.run(cmd, capture_output=True, text=True).stdout
         l1 = re.findall(r"L1\(rho\) (\S+)\s+L1\(v\) (\S+)\s+L1\(P\) (\S+)", out)[-1]
         done = re.search(r"Done: (\d+) steps, (\d+) rejected, (\d+) F evaluations, relative energy "

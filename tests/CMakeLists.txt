@@ -27,3 +27,9 @@ foreach(script ${SPHARK_SCRIPT_TESTS})
            COMMAND ${SPHARK_PYTHON} ${script} $<TARGET_FILE:sphark_app> ${PROJECT_SOURCE_DIR})
   set_tests_properties(${name} PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
 endforeach()
+
+# The reference data shipped in tests/data/ is what its generator writes (independent 50-digit
+# exact Riemann solver, mpmath).
+add_test(NAME sod_reference_data
+         COMMAND ${SPHARK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/data/make_sod_reference.py --check
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data/sod_exact_t0.2.csv)

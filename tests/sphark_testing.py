@@ -63,7 +63,7 @@ class SceneRunner:
 
     def __call__(self, scene, *args, folder, timeout=600):
         cmd = [self.exe, "run", "-options_file", os.path.join(self.src, "options", scene + ".opts"),
-               "-snapshot_dir", folder, "-sph_progress", "0", *args]
+               "-snapshot_dir", folder, "-sph_progress", "0", "-snapshot_overwrite", *args]
         p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
         return parse_run(p.returncode, p.stdout + p.stderr)
 

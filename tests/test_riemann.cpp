@@ -1,7 +1,8 @@
 // The exact Riemann solver (Toro 2009, chapter 4) against published values and exact identities:
 //  * Sod's star state to 16 digits, and Toro's five tests (Table 4.1) against the star values
 //    he tabulates (Table 4.3), to his printed digits;
-//  * the Sod solution at t = 0.2 against the reference table ../shared/reference (201 points);
+//  * the Sod solution at t = 0.2 against the reference table tests/data/sod_exact_t0.2.csv
+//    (201 points, written by tests/data/make_sod_reference.py in 50-digit arithmetic);
 //  * Rankine-Hugoniot conditions across every sampled shock; p/rho^gamma, the Riemann
 //    invariant and the characteristic u -+ a = x/t through every rarefaction fan;
 //  * mirror symmetry, Galilean invariance, a uniform state and a lone contact;
@@ -174,7 +175,7 @@ void ExpectWaveIdentities(const RiemannExact &rs, bool left_side) {
 }
 
 std::string ReferencePath() {
-  return std::string(SPHARK_SOURCE_DIR) + "/../shared/reference/sod_exact_t0.2.csv";
+  return std::string(SPHARK_SOURCE_DIR) + "/tests/data/sod_exact_t0.2.csv";
 }
 
 }  // namespace
@@ -228,7 +229,7 @@ TEST(RiemannExact, ToroTable43StarValues) {
 TEST(RiemannExact, SodReferenceTable) {
   const std::string path = ReferencePath();
   std::ifstream in(path);
-  if (!in) GTEST_SKIP() << "reference table not found: " << path;
+  ASSERT_TRUE(in) << "reference table not found: " << path << " (it ships with the sources)";
   const RiemannExact rs = Solve({1, 0, 1}, {0.125, 0, 0.1});
   std::string line;
   int rows = 0;

@@ -11,7 +11,7 @@ def run(exe, scene_opts, *args):
     """Runs a scene; returns {error name: value at the end}, plus steps, fevals, dE, wall."""
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [exe, "run", "-options_file", os.path.join(ROOT, "options", scene_opts),
-               "-snapshot_dir", tmp, "-sph_progress", "0", *args]
+               "-snapshot_dir", tmp, "-sph_progress", "0", "-snapshot_overwrite", *args]
         p = subprocess.run(cmd, capture_output=True, text=True)
     if p.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{p.stdout[-800:]}{p.stderr[-800:]}")

@@ -78,7 +78,7 @@ def main():
         if not a.reuse:
             cmd = [a.exe, "run", "-options_file", os.path.join(ROOT, "options", "kh2d.opts"),
                    "-scene_n", str(n), "-snapshot_dt", "0.05", "-snapshot_dir", folder,
-                   "-sph_progress", "60", *extra]
+                   "-sph_progress", "60", "-snapshot_overwrite", *extra]
             print(" ".join(cmd), flush=True)
             p = subprocess.run(cmd, capture_output=True, text=True)
             done = [l for l in p.stdout.splitlines() if l.startswith("Done")]

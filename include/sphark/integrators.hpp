@@ -20,6 +20,8 @@
 
 #include <petscts.h>
 
+#include <vector>
+
 namespace sphark {
 
 // Registers the TS types "arkode" and "cvode" with TSRegister (idempotent; call after
@@ -76,5 +78,18 @@ PetscErrorCode SetIMEX(TS ts, PetscBool imex);
 // iteration per stage; -arkode_implicit_linear overrides it when called before
 // TSSetFromOptions). A no-op for other types.
 PetscErrorCode SetImplicitLinear(TS ts, PetscBool linear);
+
+// What an integrator keeps between steps beyond the state, the time and the next step size
+// (TSGetTimeStep), as numbers a checkpoint stores, so that a run resumed from it takes the
+// steps the uninterrupted run would have taken:
+//   arkode   the error controller's history (PID, PI, I: the last two error estimates and
+//            steps; sphark keeps it across ARKODE restarts); none with -arkode_fixed_dt or a
+//            Gustafsson controller (then a resume restarts that history).
+//   cvode    none: CVODE's Nordsieck history cannot be set, so a resumed run restarts CVODE at
+//            order 1 (it then differs from the uninterrupted run by about the tolerance).
+//   native   none (PETSc's TS types keep no history between TSSolve calls beyond the step).
+// SetIntegratorHistory errors if the numbers do not fit the type; an empty vector is a no-op.
+PetscErrorCode GetIntegratorHistory(TS ts, std::vector<double> *history);
+PetscErrorCode SetIntegratorHistory(TS ts, const std::vector<double> &history);
 
 }  // namespace sphark

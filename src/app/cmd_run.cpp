@@ -16,6 +16,9 @@
 
 #include "app/cli.hpp"
 #include "app/commands.hpp"
+#include "app/resume.hpp"
+#include "app/signals.hpp"
+#include "sphark/checkpoint.hpp"
 #include "sphark/hydro.hpp"
 #include "sphark/hydro_snapshot.hpp"
 #include "sphark/implicit_physics.hpp"
@@ -34,6 +37,11 @@ struct RunOptions {
   double atol[4] = {0, 0, 0, 0};                 // -sph_atol_r, _v, _rho, _e
   PetscBool atol_set[4] = {PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE};  // else -ts_atol
   double progress_s = 5;                         // -sph_progress: seconds between lines
+  PetscBool snapshot_dt_set = PETSC_FALSE;
+  char restart[PETSC_MAX_PATH_LEN] = "";         // -restart: resume from this checkpoint
+  PetscBool snapshot_overwrite = PETSC_FALSE;    // -snapshot_overwrite: replace old snapshots
+  double checkpoint_wall = 0;                    // -checkpoint_wall: seconds between checkpoints
+  double energy_tolerance = 0.01;                // -sph_energy_tolerance: warn above this
 };
 
 // Everything the TS callbacks need.
@@ -55,6 +63,14 @@ struct RunContext {
   PetscInt momentum_step = -1;
   PetscLogDouble start = 0, last_progress = 0;
   double progress_s = 5;
+  // Snapshots and checkpoints (include/sphark/checkpoint.hpp).
+  RunPosition position;           // output schedule, end time, energy at the start, TS type
+  SnapshotParameters params;      // the run's settings, stored in every snapshot
+  std::string dir, name;          // snapshot folder and base name
+  PetscInt64 next_index = 0;      // the snapshot the integration is heading for
+  double checkpoint_wall = 0;     // seconds of wall time between checkpoints (0: none)
+  PetscLogDouble last_checkpoint = 0;
+  int interrupted = 0;            // the signal that stopped the run
 };
 
 // Whether the positions in y are those the implicit physics' geometry was taken at.
@@ -329,15 +345,33 @@ PetscErrorCode ReadRunOptions(RunOptions *o) {
   PetscCall(PetscOptionsString("-scene", scene_help.c_str(), "", o->scene, o->scene, sizeof(o->scene), nullptr));
   PetscCall(PetscOptionsString("-i", "Start from this snapshot (GADGET/SWIFT HDF5 with Velocities, InternalEnergy) instead of the scene's initial conditions", "", o->input, o->input, sizeof(o->input), nullptr));
   PetscCall(PetscOptionsString("-snapshot_dir", "Folder for snapshots (created if missing)", "", o->snapshot_dir, o->snapshot_dir, sizeof(o->snapshot_dir), nullptr));
-  PetscCall(PetscOptionsReal("-snapshot_dt", "Time between snapshots; 0: first and last only", "", o->snapshot_dt, &o->snapshot_dt, nullptr));
+  PetscCall(PetscOptionsReal("-snapshot_dt", "Time between snapshots; 0: first and last only", "", o->snapshot_dt, &o->snapshot_dt, &o->snapshot_dt_set));
+  PetscCall(PetscOptionsBool("-snapshot_overwrite", "Replace snapshots an earlier run left in -snapshot_dir (otherwise refused)", "", o->snapshot_overwrite, &o->snapshot_overwrite, nullptr));
+  PetscCall(PetscOptionsString("-restart", "Resume from this checkpoint (NAME_restart.hdf5) or snapshot of sphark run: numbering, output times and integrator state continue", "", o->restart, o->restart, sizeof(o->restart), nullptr));
+  PetscCall(PetscOptionsReal("-checkpoint_wall", "Seconds of wall time between checkpoints (0: only on SIGTERM/SIGINT)", "", o->checkpoint_wall, &o->checkpoint_wall, nullptr));
+  PetscCall(PetscOptionsReal("-sph_energy_tolerance", "Warn when the total energy changes by more than this fraction (0: never)", "", o->energy_tolerance, &o->energy_tolerance, nullptr));
   PetscCall(PetscOptionsReal("-sph_atol_r", "Absolute tolerance of positions (default -ts_atol)", "", o->atol[0], &o->atol[0], &o->atol_set[0]));
   PetscCall(PetscOptionsReal("-sph_atol_v", "Absolute tolerance of velocities (default -ts_atol)", "", o->atol[1], &o->atol[1], &o->atol_set[1]));
   PetscCall(PetscOptionsReal("-sph_atol_rho", "Absolute tolerance of densities, continuity equation (default -ts_atol)", "", o->atol[2], &o->atol[2], &o->atol_set[2]));
   PetscCall(PetscOptionsReal("-sph_atol_e", "Absolute tolerance of internal energies (default -ts_atol)", "", o->atol[3], &o->atol[3], &o->atol_set[3]));
   PetscCall(PetscOptionsReal("-sph_progress", "Seconds of wall time between progress lines (0: none)", "", o->progress_s, &o->progress_s, nullptr));
   PetscOptionsEnd();
-  PetscCheck(o->snapshot_dt >= 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
-             "-snapshot_dt %g must not be negative", o->snapshot_dt);
+  PetscCheck(std::isfinite(o->snapshot_dt) && o->snapshot_dt >= 0, PETSC_COMM_WORLD,
+             PETSC_ERR_ARG_OUTOFRANGE, "-snapshot_dt %g must be finite and not negative",
+             o->snapshot_dt);
+  PetscCheck(o->snapshot_dir[0], PETSC_COMM_WORLD, PETSC_ERR_ARG_WRONG,
+             "-snapshot_dir is empty: give the folder for the snapshots (e.g. -snapshot_dir out)");
+  PetscCheck(std::isfinite(o->checkpoint_wall) && o->checkpoint_wall >= 0, PETSC_COMM_WORLD,
+             PETSC_ERR_ARG_OUTOFRANGE, "-checkpoint_wall %g must be a number of seconds >= 0",
+             o->checkpoint_wall);
+  PetscCheck(std::isfinite(o->energy_tolerance) && o->energy_tolerance >= 0, PETSC_COMM_WORLD,
+             PETSC_ERR_ARG_OUTOFRANGE, "-sph_energy_tolerance %g must be >= 0 (0: no warning)",
+             o->energy_tolerance);
+  PetscCheck(!(o->restart[0] && o->input[0]), PETSC_COMM_WORLD, PETSC_ERR_ARG_INCOMP,
+             "Give -restart (resume a run) or -i (start from a snapshot), not both");
+  PetscCheck(std::isfinite(o->progress_s) && o->progress_s >= 0, PETSC_COMM_WORLD,
+             PETSC_ERR_ARG_OUTOFRANGE, "-sph_progress %g must be a number of seconds >= 0",
+             o->progress_s);
   for (double a : o->atol)
     PetscCheck(a >= 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
                "A -sph_atol_* tolerance is negative (%g): tolerances must be >= 0", a);
@@ -394,8 +428,72 @@ PetscErrorCode ViewState(RunContext &c, Vec Y, StateView *v) {
 }
 
 // Prints mass, momentum, energy and the scene's error norms; writes the snapshot.
-PetscErrorCode Report(RunContext &c, Vec Y, double t, int index, const RunOptions &ro,
-                      const SnapshotParameters &params, double *energy_out) {
+// Where the run stands at Y, time t, heading for snapshot `next` (stored in every snapshot).
+PetscErrorCode Position(RunContext &c, double t, PetscInt64 next, RunPosition *p) {
+  PetscFunctionBeginUser;
+  *p = c.position;
+  p->time = t;
+  p->next_snapshot = next;
+  PetscReal dt;
+  PetscInt step;
+  PetscCall(TSGetTimeStep(c.ts, &dt));
+  PetscCall(TSGetStepNumber(c.ts, &step));
+  p->time_step = dt;
+  p->step = step;
+  PetscCall(GetIntegratorHistory(c.ts, &p->history));
+  PetscFunctionReturn(0);
+}
+
+// Writes the checkpoint of the state Y at time t (DIR/NAME_restart.hdf5, replacing the last).
+PetscErrorCode WriteCheckpoint(RunContext &c, Vec Y, double t) {
+  PetscFunctionBeginUser;
+  StateView v;
+  PetscCall(ViewState(c, Y, &v));
+  RunPosition pos;
+  PetscCall(Position(c, t, c.next_index, &pos));
+  SnapshotParameters params = c.params;
+  for (const auto &kv : RunPositionParameters(pos)) params.push_back(kv);
+  HydroSnapshotView view{t, &v.parts, &v.velocity, &v.aux, &v.energy};
+  const PetscScalar *y;
+  PetscCall(VecGetArrayRead(Y, &y));
+  PetscErrorCode ierr = CheckpointWrite(CheckpointPath(c.dir, c.name), view, params, y,
+                                        c.hydro.size(), c.layout.bs);
+  PetscCall(VecRestoreArrayRead(Y, &y));
+  PetscCall(ierr);
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "           checkpoint at t = %.9g (step %lld): wrote %s\n",
+                        t, (long long)pos.step, CheckpointPath(c.dir, c.name).c_str()));
+  PetscCall(PetscTime(&c.last_checkpoint));
+  PetscFunctionReturn(0);
+}
+
+// After every step: a checkpoint when a signal came (then the solve stops) or when
+// -checkpoint_wall seconds have passed since the last one.
+PetscErrorCode CheckpointPostStep(TS ts) {
+  PetscFunctionBeginUser;
+  void *ctx;
+  PetscCall(TSGetApplicationContext(ts, &ctx));
+  RunContext *c = (RunContext *)ctx;
+  const int sig = signals::Pending();
+  PetscLogDouble now;
+  PetscCall(PetscTime(&now));
+  const bool due = c->checkpoint_wall > 0 && now - c->last_checkpoint >= c->checkpoint_wall;
+  if (!sig && !due) PetscFunctionReturn(0);
+  Vec Y;
+  PetscReal t;
+  PetscCall(TSGetSolution(ts, &Y));
+  PetscCall(TSGetTime(ts, &t));
+  PetscCall(WriteCheckpoint(*c, Y, t));
+  if (sig) {
+    c->interrupted = sig;
+    PetscCall(TSSetConvergedReason(ts, TS_CONVERGED_USER));
+  }
+  PetscFunctionReturn(0);
+}
+
+// Prints mass, momentum, energy and the scene's error norms; writes snapshot `index`, refusing
+// to replace an existing file unless -snapshot_overwrite.
+PetscErrorCode Report(RunContext &c, Vec Y, double t, PetscInt64 index, const RunOptions &ro,
+                      double *energy_out) {
   PetscFunctionBeginUser;
   StateView v;
   PetscCall(ViewState(c, Y, &v));
@@ -414,6 +512,7 @@ PetscErrorCode Report(RunContext &c, Vec Y, double t, int index, const RunOption
                         "(kinetic %.6g, internal %.6g)\n",
                         t, mass, mom[0], mom[1], mom[2], ekin + eint, ekin, eint));
   if (energy_out) *energy_out = ekin + eint;
+  if (index == 0) c.position.energy_start = ekin + eint;
   HydroSnapshotView view{t, &v.parts, &v.velocity, &v.aux, &v.energy};
   if (c.scene) {
     std::vector<std::pair<std::string, double>> errors;
@@ -425,11 +524,20 @@ PetscErrorCode Report(RunContext &c, Vec Y, double t, int index, const RunOption
       PetscCall(PetscPrintf(PETSC_COMM_WORLD, "\n"));
     }
   }
-  char name[PETSC_MAX_PATH_LEN];
-  PetscCall(PetscSNPrintf(name, sizeof(name), "%s/%s_%04d.hdf5", ro.snapshot_dir,
-                          c.scene ? c.scene->name() : "run", index));
+  if (index < 0) PetscFunctionReturn(0);  // a resumed run's start: on disk already
+  const std::string name = SnapshotPath(c.dir, c.name, index);
+  std::error_code ec;
+  PetscCheck(ro.snapshot_overwrite || !std::filesystem::exists(name, ec), PETSC_COMM_WORLD,
+             PETSC_ERR_FILE_OPEN,
+             "%s appeared while the run was going (another run writing into %s?); not replaced: "
+             "give -snapshot_overwrite to replace it",
+             name.c_str(), c.dir.c_str());
+  RunPosition pos;
+  PetscCall(Position(c, t, index + 1, &pos));
+  SnapshotParameters params = c.params;
+  for (const auto &kv : RunPositionParameters(pos)) params.push_back(kv);
   PetscCall(HydroSnapshotWrite(name, view, params));
-  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "           wrote %s\n", name));
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "           wrote %s\n", name.c_str()));
   PetscFunctionReturn(0);
 }
 
@@ -548,15 +656,36 @@ PetscErrorCode RunHydro() {
   PetscCall(RegisterTSTypes());
 
   // Initial conditions: the scene's, or a snapshot's (with the scene, if named, for scoring).
+  const char *input = ro.restart[0] ? ro.restart : ro.input;
   PetscBool scene_set;
   PetscCall(PetscOptionsHasName(nullptr, nullptr, "-scene", &scene_set));
-  if (!ro.input[0] || scene_set) {
+  if (!input[0] || scene_set) {
     PetscCall(SceneCreate(ro.scene, &c.scene));
     PetscCall(c.scene->SetFromOptions());
     PetscCall(c.scene->SetPhysics(ho));
   }
-  if (ro.input[0]) PetscCall(HydroInitialStateRead(ro.input, ho, &c.init));
+  // Resuming (-restart, or -i of a snapshot of sphark run in its own folder): where it stood.
+  bool resume = false, found = false;
+  if (ro.restart[0]) {
+    PetscCall(SnapshotCheckReadable(input));
+    PetscCall(RunPositionRead(input, &c.position, &found));
+    PetscCheck(found, PETSC_COMM_WORLD, PETSC_ERR_FILE_UNEXPECTED,
+               "-restart %s: the file has no restart record (it was not written by sphark run); "
+               "start a new run from it with -i %s",
+               input, input);
+  }
+  if (input[0]) PetscCall(HydroInitialStateRead(input, ho, &c.init));
   else PetscCall(c.scene->Initialise(ho, &c.init));
+  if (input[0]) {
+    PetscCall(RunPositionRead(input, &c.position, &found));
+    resume = found && (ro.restart[0] || SameFolder(std::filesystem::path(input).parent_path().string(),
+                                                   ro.snapshot_dir));
+    PetscCheck(!found || c.position.time == c.init.parts.time, PETSC_COMM_WORLD,
+               PETSC_ERR_FILE_UNEXPECTED,
+               "%s: Header/Time %.17g differs from its restart record's time %.17g: the file is "
+               "damaged",
+               input, c.init.parts.time, c.position.time);
+  }
   const int dim = c.init.parts.box.dim;
   const bool continuity = ho.density == DensityMethod::kContinuity;
   c.layout = StateLayout::Make(dim, continuity, ho.eos == EquationOfState::kIdealGas);
@@ -584,6 +713,17 @@ PetscErrorCode RunHydro() {
   PetscCall(VecSetBlockSize(Y, c.layout.bs));
   PetscCall(VecSetFromOptions(Y));
   PetscCall(PackState(c, Y));
+  if (resume) {  // a checkpoint holds the state exactly as the integrator had it
+    std::vector<double> state;
+    bool exact;
+    PetscCall(CheckpointReadState(input, n, c.layout.bs, &state, &exact));
+    if (exact) {
+      PetscScalar *y;
+      PetscCall(VecGetArray(Y, &y));
+      std::copy(state.begin(), state.end(), y);
+      PetscCall(VecRestoreArray(Y, &y));
+    }
+  }
 
   // The integrator: any TS type; sphark's arkode by default.
   const double t0 = c.init.parts.time;
@@ -596,7 +736,7 @@ PetscErrorCode RunHydro() {
   PetscCall(TSSetRHSFunction(c.ts, nullptr, FormRhs, &c));
   PetscCall(TSSetApplicationContext(c.ts, &c));
   PetscCall(TSSetTime(c.ts, t0));
-  PetscCall(TSSetMaxTime(c.ts, c.scene ? c.scene->EndTime() : t0 + 1));
+  PetscCall(TSSetMaxTime(c.ts, resume ? c.position.end_time : c.scene ? c.scene->EndTime() : t0 + 1));
   PetscCall(TSSetMaxSteps(c.ts, 10000000));
   PetscCall(TSSetExactFinalTime(c.ts, TS_EXACTFINALTIME_MATCHSTEP));
   PetscCall(TSSetTolerances(c.ts, 1e-6, nullptr, 1e-6, nullptr));
@@ -608,10 +748,12 @@ PetscErrorCode RunHydro() {
     PetscCall(VecRestoreArrayRead(Y, &y));
     PetscCall(ierr);
   }
-  PetscCall(TSSetTimeStep(c.ts, dt0));
+  PetscCall(TSSetTimeStep(c.ts, resume ? c.position.time_step : dt0));
+  if (resume) PetscCall(TSSetStepNumber(c.ts, (PetscInt)c.position.step));
   PetscCall(SetSplits(c, Y));
   PetscCall(SetStepLimit(c.ts, CflLimit, &c));
   PetscCall(TSMonitorSet(c.ts, ProgressMonitor, &c, nullptr));
+  PetscCall(TSSetPostStep(c.ts, CheckpointPostStep));
   PetscCall(TSSetFromOptions(c.ts));
   PetscCall(DefaultToLeapfrog(c.ts));
   {  // PETSc 3.18's basicsymplectic hands its increment, not the state, to the domain check
@@ -630,10 +772,6 @@ PetscErrorCode RunHydro() {
   }
   PetscCall(cli::CheckUnusedOptions());
 
-  // Output folder and provenance.
-  std::error_code ec;
-  std::filesystem::create_directories(ro.snapshot_dir, ec);
-  PetscCall(CheckWritable(std::string(ro.snapshot_dir) + "/x"));
   TSType type;
   PetscReal tmax, rtol, atol;
   PetscCall(TSGetType(c.ts, &type));
@@ -649,40 +787,125 @@ PetscErrorCode RunHydro() {
   params.push_back({"ts_type", type});
   params.push_back({"ts_rtol", ExactText(rtol)});
   params.push_back({"ts_atol", ExactText(atol)});
-  if (ro.input[0]) params.push_back({"input", ro.input});
+  if (input[0]) params.push_back({"input", input});
+  c.params = params;
+
+  // Output: the folder, the snapshot schedule (continued when resuming), no file replaced.
+  PetscCall(PrepareOutputFolder(ro.snapshot_dir, "-snapshot_dir"));
+  c.dir = ro.snapshot_dir;
+  c.name = c.scene ? c.scene->name() : "run";
+  c.checkpoint_wall = ro.checkpoint_wall;
+  if (resume) {
+    PetscCheck(!ro.snapshot_dt_set || ro.snapshot_dt == c.position.output_interval,
+               PETSC_COMM_WORLD, PETSC_ERR_ARG_INCOMP,
+               "%s continues a run with snapshots every %g (from t = %g), not -snapshot_dt %g: "
+               "drop -snapshot_dt, or start a new run from it in another -snapshot_dir",
+               input, c.position.output_interval, c.position.output_origin, ro.snapshot_dt);
+    std::string diff;
+    PetscCall(CompareParameters(input, params, &diff));
+    PetscCheck(diff.empty(), PETSC_COMM_WORLD, PETSC_ERR_ARG_INCOMP,
+               "%s was written with other settings (%s): resume with the command it was started "
+               "with, or start a new run from it with -i in another -snapshot_dir",
+               input, diff.c_str());
+    PetscCheck(c.position.ts_type == type, PETSC_COMM_WORLD, PETSC_ERR_ARG_INCOMP,
+               "%s was written by -ts_type %s; resume it with the same -ts_type (or start a new "
+               "run from it with -i in another -snapshot_dir)",
+               input, c.position.ts_type.c_str());
+    PetscCall(SetIntegratorHistory(c.ts, c.position.history));
+  } else {
+    c.position = RunPosition{};
+    c.position.output_origin = t0;
+    c.position.output_interval = ro.snapshot_dt;
+    c.position.ts_type = type;
+  }
+  c.position.end_time = tmax;
+  const PetscInt64 first = resume ? c.position.next_snapshot : 0;
+  {  // every snapshot this run will write, and (new runs) the checkpoint, must not exist yet
+    std::vector<std::string> planned;
+    if (!resume) planned.push_back(CheckpointPath(c.dir, c.name));
+    PetscInt64 k = first;
+    double tt = t0;
+    if (!resume) planned.push_back(SnapshotPath(c.dir, c.name, k++));
+    while (tt < tmax && planned.size() < 100000) {  // the times of the loop below
+      tt = c.position.output_interval > 0
+               ? std::min((double)tmax, c.position.output_origin + k * c.position.output_interval)
+               : tmax;
+      planned.push_back(SnapshotPath(c.dir, c.name, k++));
+    }
+    for (const std::string &f : planned) {
+      std::error_code ec;
+      const std::string xmf = f.substr(0, f.rfind('.')) + ".xmf";
+      const bool exists = std::filesystem::exists(f, ec) || std::filesystem::exists(xmf, ec);
+      PetscCheck(!exists || ro.snapshot_overwrite, PETSC_COMM_WORLD, PETSC_ERR_FILE_OPEN,
+                 "%s exists (an earlier run's output): resume that run with -restart %s, write "
+                 "into another -snapshot_dir, or give -snapshot_overwrite to replace its files",
+                 std::filesystem::exists(f, ec) ? f.c_str() : xmf.c_str(),
+                 LatestRestartPoint(c.dir, c.name).c_str());
+    }
+  }
+  PetscCall(RemoveStaleTemporaries(c.dir));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                         "sphark run: %s, %" PetscInt_FMT " particles, %d-D, kernel %s (eta %.4g), "
                         "%s density, TS %s (rtol %g, atol %g), t = %g to %g\n",
-                        c.scene ? c.scene->name() : ro.input, n, dim, ho.kernel, c.hydro.eta(),
+                        c.scene ? c.scene->name() : input, n, dim, ho.kernel, c.hydro.eta(),
                         continuity ? "continuity" : "summation", type, (double)rtol, (double)atol,
                         t0, (double)tmax));
 
   if (c.implicit.active()) PetscCall(ReportImplicitPhysics(c, ho, Y));
 
-  // Solve from snapshot time to snapshot time.
+  // Solve from snapshot time to snapshot time; SIGTERM/SIGINT stop after a step with a
+  // checkpoint, as do -checkpoint_wall's checkpoints without stopping.
   PetscCall(PetscTime(&c.start));
-  c.last_progress = c.start;
+  c.last_progress = c.last_checkpoint = c.start;
+  signals::Install();
   double e0 = 0, e1 = 0;
-  int index = 0;
-  PetscCall(Report(c, Y, t0, index++, ro, params, &e0));
-  e1 = e0;
+  PetscInt64 index = first;
+  if (resume) {
+    e0 = c.position.energy_start;
+    PetscCall(PetscPrintf(PETSC_COMM_WORLD, "resuming at t = %.9g (step %lld) from %s%s; next snapshot %s\n",
+                          t0, (long long)c.position.step, input,
+                          c.position.history.empty() ? "" : " with the integrator's history",
+                          SnapshotPath(c.dir, c.name, index).c_str()));
+    PetscCall(Report(c, Y, t0, -1, ro, &e1));  // print only
+  } else {
+    PetscCall(Report(c, Y, t0, index++, ro, &e0));
+    e1 = e0;
+  }
   double t = t0;
-  while (t < tmax) {
-    const double next = ro.snapshot_dt > 0 ? std::min((double)tmax, t0 + index * ro.snapshot_dt) : tmax;
+  while (t < tmax && !signals::Pending()) {
+    const double next = c.position.output_interval > 0
+                            ? std::min((double)tmax, c.position.output_origin + index * c.position.output_interval)
+                            : tmax;
+    c.next_index = index;
     PetscCall(TSSetMaxTime(c.ts, next));
     PetscCall(TSSolve(c.ts, Y));
     PetscReal tr;
     PetscCall(TSGetSolveTime(c.ts, &tr));
     TSConvergedReason reason;
     PetscCall(TSGetConvergedReason(c.ts, &reason));
+    if (c.interrupted) break;
     PetscCheck(reason >= 0, PETSC_COMM_WORLD, PETSC_ERR_NOT_CONVERGED,
                "The integration stopped at t = %g: %s", (double)tr, TSConvergedReasons[reason]);
     PetscCheck(tr >= next * (1 - 1e-12), PETSC_COMM_WORLD, PETSC_ERR_NOT_CONVERGED,
                "The integration stopped at t = %g before %g: %s (raise -ts_max_steps?)",
                (double)tr, next, TSConvergedReasons[reason]);
     t = tr;
-    PetscCall(Report(c, Y, t, index++, ro, params, &e1));
+    PetscCall(Report(c, Y, t, index++, ro, &e1));
     PetscCall(TSSetMaxTime(c.ts, tmax));
+  }
+  if (signals::Pending() && !c.interrupted && t < tmax) {  // the signal came between solves
+    c.interrupted = signals::Pending();
+    c.next_index = index;
+    PetscCall(WriteCheckpoint(c, Y, t));
+  }
+  signals::Restore();
+  if (c.interrupted) {
+    PetscReal tnow;
+    PetscCall(TSGetTime(c.ts, &tnow));
+    SETERRQ(PETSC_COMM_WORLD, PETSC_ERR_SIG,
+            "Interrupted by %s at t = %.9g: the state is in the checkpoint %s. Resume with: %s",
+            signals::Name(c.interrupted), (double)tnow, CheckpointPath(c.dir, c.name).c_str(),
+            cli::ResumeCommand(CheckpointPath(c.dir, c.name)).c_str());
   }
   PetscLogDouble end;
   PetscCall(PetscTime(&end));
@@ -700,6 +923,19 @@ PetscErrorCode RunHydro() {
                           PetscInt_FMT " linear iterations\n",
                           c.implicit.rhs_calls(), st.nonlinear_iters, st.nonlinear_fails,
                           st.linear_iters));
+  {  // the energy error, where the physics conserves energy (an ideal gas without cooling)
+    const double rel = (e1 - e0) / std::fabs(e0);
+    const bool conserving = ho.eos == EquationOfState::kIdealGas && ho.cooling_rate == 0;
+    if (conserving && ro.energy_tolerance > 0 && !(std::fabs(rel) <= ro.energy_tolerance)) {
+      char line[320];
+      std::snprintf(line, sizeof(line),
+                    "WARNING: the total energy changed by %.3g %% (more than -sph_energy_tolerance "
+                    "%g, i.e. %g %%): the time integration is inaccurate; lower -sph_cfl or "
+                    "tighten -ts_rtol/-ts_atol\n",
+                    100 * rel, ro.energy_tolerance, 100 * ro.energy_tolerance);
+      PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%s", line));
+    }
+  }
   PetscCall(TSDestroy(&c.ts));
   PetscCall(MatDestroy(&c.jacobian));
   PetscCall(VecDestroy(&c.jac_state));

@@ -21,6 +21,8 @@ inline constexpr const char kGetStatsName[] = "SpharkTSGetIntegratorStats_C";
 inline constexpr const char kUsesImexName[] = "SpharkTSUsesImplicitSplit_C";
 inline constexpr const char kSetImplicitLinearName[] = "SpharkTSSetImplicitLinear_C";
 inline constexpr const char kSetImexName[] = "SpharkTSSetIMEX_C";
+inline constexpr const char kGetHistoryName[] = "SpharkTSGetIntegratorHistory_C";
+inline constexpr const char kSetHistoryName[] = "SpharkTSSetIntegratorHistory_C";
 using GetStatsFn = PetscErrorCode (*)(TS, IntegratorStats *);
 
 // The record SetStepLimit composes on the TS (PetscContainer "SpharkStepLimit").

@@ -53,9 +53,11 @@
 
 #include <strings.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include <new>
+#include <vector>
 
 
 namespace sphark::internal {
@@ -190,6 +192,51 @@ int StabilityFn(N_Vector y, realtype t, realtype *hstab, void *user_data) {
   return 0;
 }
 
+// sphark's error controller (ARKAdaptFn): ARKODE's PID, PI and I formulas (arkode_adapt.c of
+// SUNDIALS 6.4.1; Soederlind 1998, 2003), h = h_n e_n^(-k1/p) e_{n-1}^(k2/p) e_{n-2}^(-k3/p) with
+// p the embedding order and e the biased error estimates, on the history kept in
+// TSARKode::history rather than ARKODE's, which a restart would reset. ARKODE applies the
+// safety factor, the growth bounds and the stability limit to the result as for its own.
+int Controller(N_Vector, realtype, realtype h1, realtype, realtype, realtype e1, realtype,
+               realtype, int, int p, realtype *hnew, void *user_data) {
+  TSARKode *ark = Data(static_cast<TS>(user_data));
+  const ControllerHistory &H = ark->history;
+  constexpr realtype kTiny = 1e-10;  // ARKODE's TINY
+  const realtype k = p > 0 ? p : 1;
+  const realtype ec = std::max(e1, kTiny), e2 = std::max(H.ehist[0], kTiny);
+  const realtype e3 = std::max(H.ehist[1], kTiny);
+  switch (ark->controller) {
+    case ARK_ADAPT_PID:
+      *hnew = h1 * std::pow(ec, -ark->gains[0] / k) * std::pow(e2, ark->gains[1] / k) *
+              std::pow(e3, -ark->gains[2] / k);
+      break;
+    case ARK_ADAPT_PI:
+      *hnew = h1 * std::pow(ec, -ark->gains[0] / k) * std::pow(e2, ark->gains[1] / k);
+      break;
+    default:
+      *hnew = h1 * std::pow(ec, -ark->gains[0] / k);
+      break;
+  }
+  ark->history.cand_e = e1;  // the last attempt of a step is the one accepted
+  ark->history.cand_h = h1;
+  return 0;
+}
+
+// The controller and its gains for -arkode_adapt (ARKODE's defaults of each method; -1: the
+// module's default, ERKStep PI, ARKStep PID); false for the Gustafsson controllers.
+bool ChooseController(TSARKode *ark) {
+  const bool erkstep = !ark->imex && !ark->erk_via_arkstep;
+  ark->growth = erkstep ? 25 : 20;
+  int method = ark->adapt >= 0 ? (int)ark->adapt : (erkstep ? ARK_ADAPT_PI : ARK_ADAPT_PID);
+  ark->controller = method;
+  switch (method) {
+    case ARK_ADAPT_PID: ark->gains[0] = 0.58, ark->gains[1] = 0.21, ark->gains[2] = 0.1; return true;
+    case ARK_ADAPT_PI: ark->gains[0] = 0.8, ark->gains[1] = 0.31, ark->gains[2] = 0; return true;
+    case ARK_ADAPT_I: ark->gains[0] = 1, ark->gains[1] = ark->gains[2] = 0; return true;
+    default: return false;
+  }
+}
+
 // --- Stepping ---------------------------------------------------------------------------------
 
 // ARKODE's current counters (since the last (re)initialisation).
@@ -241,6 +288,14 @@ PetscErrorCode ApplySettings(TS ts) {
   }
   if (ark->adapt >= 0)
     SPHARK_SUNCHECK(ts, call.SetAdaptivityMethod(ark->mem, (int)ark->adapt, 1, 0, nullptr));
+  ark->own_controller = (ark->fixed_dt <= 0 && ChooseController(ark)) ? PETSC_TRUE : PETSC_FALSE;
+  if (ark->own_controller) {
+    SPHARK_SUNCHECK(ts, call.SetAdaptivityFn(ark->mem, Controller, ts));
+    SPHARK_SUNCHECK(ts, call.SetMaxGrowth(ark->mem, ark->growth));
+    // ARKODE allows a large growth on the first step after each (re)initialisation; past the
+    // first step of the run the limit is the usual one, as if ARKODE had not restarted.
+    SPHARK_SUNCHECK(ts, call.SetMaxFirstGrowth(ark->mem, ark->history.accepted > 0 ? ark->growth : 1e4));
+  }
   SPHARK_SUNCHECK(ts, call.SetFixedStep(ark->mem, ark->fixed_dt));
   SPHARK_SUNCHECK(ts, call.SetFixedStepBounds(ark->mem, ark->step_bounds[0], ark->step_bounds[1]));
   if (ark->max_steps > 0) SPHARK_SUNCHECK(ts, call.SetMaxNumSteps(ark->mem, ark->max_steps));
@@ -342,6 +397,12 @@ PetscErrorCode TSStep_ARKode(TS ts) {
             ark->callback_error ? " (a PETSc callback failed, see above)" : "", hint);
   }
   SPHARK_SUNCHECK(ts, call.GetCurrentStep(ark->mem, &hnext));
+  if (ark->own_controller) {  // the accepted attempt enters the controller's history
+    ControllerHistory &H = ark->history;
+    H.ehist[1] = H.ehist[0], H.ehist[0] = H.cand_e;
+    H.hhist[1] = H.hhist[0], H.hhist[0] = H.cand_h;
+    H.accepted += 1;
+  }
   ts->ptime = tret;
   ts->time_step = hnext;  // the next step, as TSRK reports it
   PetscCall(EndStep(ts, ark));
@@ -462,6 +523,7 @@ PetscErrorCode TSReset_ARKode(TS ts) {
   ark->jac_vec = nullptr;
   PetscCall(DestroySundialsBase(ark));
   ark->acc = Counters{};
+  ark->history = ControllerHistory{};
   ark->started = PETSC_FALSE;
   PetscFunctionReturn(0);
 }
@@ -474,6 +536,8 @@ PetscErrorCode TSDestroy_ARKode(TS ts) {
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kUsesImexName, nullptr));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetImplicitLinearName, nullptr));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetImexName, nullptr));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kGetHistoryName, nullptr));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetHistoryName, nullptr));
   delete Data(ts);
   ts->data = nullptr;
   PetscFunctionReturn(0);
@@ -695,6 +759,29 @@ PetscErrorCode TSGetIntegratorStats_ARKode(TS ts, IntegratorStats *stats) {
   PetscFunctionReturn(0);
 }
 
+// The controller history as numbers for a checkpoint: ehist[2], hhist[2], accepted steps.
+PetscErrorCode TSGetHistory_ARKode(TS ts, std::vector<double> *h) {
+  const ControllerHistory &H = Data(ts)->history;
+
+  PetscFunctionBegin;
+  *h = {H.ehist[0], H.ehist[1], H.hhist[0], H.hhist[1], H.accepted};
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TSSetHistory_ARKode(TS ts, const std::vector<double> &h) {
+  ControllerHistory &H = Data(ts)->history;
+
+  PetscFunctionBegin;
+  PetscCheck(h.size() == 5, PetscObjectComm((PetscObject)ts), PETSC_ERR_ARG_SIZ,
+             "The arkode controller history has 5 values; got %zu (a checkpoint of another TS type?)",
+             h.size());
+  for (double v : h)
+    PetscCheck(std::isfinite(v) && v >= 0, PetscObjectComm((PetscObject)ts), PETSC_ERR_ARG_OUTOFRANGE,
+               "The arkode controller history holds %g: the checkpoint is damaged", v);
+  H.ehist[0] = h[0], H.ehist[1] = h[1], H.hhist[0] = h[2], H.hhist[1] = h[3], H.accepted = h[4];
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode TSUsesImex_ARKode(TS ts, PetscBool *imex) {
   PetscFunctionBegin;
   *imex = Data(ts)->imex;
@@ -739,6 +826,8 @@ PetscErrorCode TSCreate_ARKode(TS ts) {
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetImplicitLinearName,
                                        TSSetImplicitLinear_ARKode));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetImexName, TSSetIMEX_ARKode));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kGetHistoryName, TSGetHistory_ARKode));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetHistoryName, TSSetHistory_ARKode));
   PetscFunctionReturn(0);
 }
 

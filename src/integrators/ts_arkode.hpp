@@ -39,6 +39,9 @@ struct StepperCalls {
   char *(*GetReturnFlagName)(long int);
   int (*SetUserData)(void *, void *);
   int (*SetErrHandlerFn)(void *, ARKErrHandlerFn, void *);
+  int (*SetAdaptivityFn)(void *, ARKAdaptFn, void *);
+  int (*SetMaxGrowth)(void *, realtype);
+  int (*SetMaxFirstGrowth)(void *, realtype);
   void (*Free)(void **);
 };
 inline constexpr StepperCalls kErkCalls = {
@@ -49,6 +52,7 @@ inline constexpr StepperCalls kErkCalls = {
     ERKStepEvolve,          ERKStepGetCurrentStep,      ERKStepGetCurrentTime,
     ERKStepGetDky,          ERKStepGetNumSteps,         ERKStepGetNumErrTestFails,
     ERKStepGetReturnFlagName, ERKStepSetUserData,       ERKStepSetErrHandlerFn,
+    ERKStepSetAdaptivityFn, ERKStepSetMaxGrowth,        ERKStepSetMaxFirstGrowth,
     ERKStepFree};
 inline constexpr StepperCalls kArkCalls = {
     ARKStepSetOrder,        ARKStepSetAdaptivityMethod, ARKStepSetFixedStep,
@@ -58,6 +62,7 @@ inline constexpr StepperCalls kArkCalls = {
     ARKStepEvolve,          ARKStepGetCurrentStep,      ARKStepGetCurrentTime,
     ARKStepGetDky,          ARKStepGetNumSteps,         ARKStepGetNumErrTestFails,
     ARKStepGetReturnFlagName, ARKStepSetUserData,       ARKStepSetErrHandlerFn,
+    ARKStepSetAdaptivityFn, ARKStepSetMaxGrowth,        ARKStepSetMaxFirstGrowth,
     ARKStepFree};
 
 // ARKODE's counters (accumulated over restarts in TSARKode::acc).
@@ -67,6 +72,17 @@ struct Counters {
     steps += c.steps, fe += c.fe, fi += c.fi, netf += c.netf;
     nni += c.nni, ncfn += c.ncfn, nli += c.nli, njv += c.njv;
   }
+};
+
+// The error controller's history as sphark keeps it (PID, PI and I controllers; ARKODE 6.4.1,
+// arkode_adapt.c): the biased error estimates and steps of the last two accepted steps. ARKODE
+// forgets its own at every (re)initialisation; this copy survives restarts (a new TSSolve per
+// snapshot segment) and checkpoints, so a run resumed from a checkpoint takes the same steps.
+struct ControllerHistory {
+  double ehist[2] = {1, 1};  // e_{n-1}, e_{n-2} (ARKODE's initial values)
+  double hhist[2] = {0, 0};  // h_{n-1}, h_{n-2}
+  double accepted = 0;       // accepted adaptive steps so far (0: ARKODE's first-step growth)
+  double cand_e = 1, cand_h = 0;  // the last attempt's (e, h): the accepted one after a step
 };
 
 struct TSARKode : SundialsBase {
@@ -85,6 +101,13 @@ struct TSARKode : SundialsBase {
   PetscReal cfl_fraction = 1;
   PetscReal step_bounds[2] = {1, 1};  // keep h when new/old is in here (ARKODE: 1, 1.5)
   PetscBool erk_via_arkstep = PETSC_FALSE;  // explicit table stepped by ARKStep (see above)
+  // sphark's controller (PID/PI/I with ControllerHistory); off for the Gustafsson controllers,
+  // which keep ARKODE's own history (and lose it at a restart).
+  PetscBool own_controller = PETSC_FALSE;
+  int controller = 0;              // ARK_ADAPT_PID, _PI or _I
+  double gains[3] = {0, 0, 0};     // k1, k2, k3
+  double growth = 0;               // the module's maximum step growth (ERKStep 25, ARKStep 20)
+  ControllerHistory history;
   // IMEX.
   PetscBool imex = PETSC_FALSE;
   char ark_table[32] = "";              // empty: order or default pair
