@@ -33,7 +33,8 @@ def read(path):
         pos = gas["Coordinates"][:]
         dens = {k[len("Density_"):]: gas[k][:] for k in gas if k.startswith("Density_")}
         par = {k: (v.decode() if isinstance(v, bytes) else str(v)) for k, v in f["Parameters"].attrs.items()}
-        box = f["Header"].attrs["BoxSizeVector"]
+        h = f["Header"].attrs
+        box = h["BoxSizeVector"] if "BoxSizeVector" in h else np.broadcast_to(h["BoxSize"], (3,))  # older files
         origin = f["Header"].attrs.get("BoxOrigin", np.zeros(3))
     if par.get("ic") != "plummer":
         sys.exit(f"{path}: not a Plummer sphere from `sphark density -ic plummer`")

@@ -5,7 +5,7 @@ specific internal energy against x, the particles as dots and the exact solution
 
 Usage: plot_sod.py SNAPSHOT.hdf5 [OUT.png] [--max-l1 X]
 
-The snapshot is GADGET/SWIFT-like HDF5: /Header (Time, Dimension, BoxSizeVector, optional
+The snapshot is GADGET/SWIFT-like HDF5: /Header (Time, Dimension, BoxSize, optional
 BoxOrigin), /PartType0 (Coordinates, Velocities, Density, Pressure, InternalEnergy, Masses) and
 /Parameters (string attributes: sph_gamma, scene, scene_rho_l, scene_p_l, scene_rho_r,
 scene_p_r, scene_x0, sph_kernel, ts_type; the Sod defaults rho = 1, P = 1 | rho = 0.125,
@@ -169,7 +169,8 @@ def read(path):
         snap = {k: gas[k][:] for k in ("Coordinates", "Velocities", "Density", "Pressure", "InternalEnergy")}
         time = float(head["Time"])
         dim = int(head["Dimension"])
-        box = np.asarray(head["BoxSizeVector"], dtype=float)
+        box = np.broadcast_to(np.asarray(head["BoxSizeVector"] if "BoxSizeVector" in head  # older files
+                                         else head["BoxSize"], dtype=float), (3,))
         origin = np.asarray(head.get("BoxOrigin", np.zeros(3)), dtype=float)
         par = {}
         if "Parameters" in f:

@@ -27,3 +27,23 @@ foreach(script ${SPHARK_SCRIPT_TESTS})
            COMMAND ${SPHARK_PYTHON} ${script} $<TARGET_FILE:sphark_app> ${PROJECT_SOURCE_DIR})
   set_tests_properties(${name} PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
 endforeach()
+
+# The XDMF checker: reads an .xmf with the XDMF 3 library (libxdmf-dev), the library ParaView's
+# default Xdmf3 reader is built on, for tests/script_formats.py.
+find_path(SPHARK_XDMF_INCLUDE Xdmf.hpp)
+find_library(SPHARK_XDMF_LIB NAMES Xdmf libXdmf.so.3)
+find_library(SPHARK_XDMFCORE_LIB NAMES XdmfCore libXdmfCore.so.3)
+find_path(SPHARK_LIBXML2_INCLUDE libxml/xmlexports.h PATH_SUFFIXES libxml2)
+if(SPHARK_XDMF_INCLUDE AND SPHARK_XDMF_LIB AND SPHARK_XDMFCORE_LIB AND SPHARK_LIBXML2_INCLUDE)
+  add_executable(xdmf_check ${CMAKE_CURRENT_SOURCE_DIR}/xdmf/xdmf_check.cpp)
+  target_include_directories(xdmf_check SYSTEM PRIVATE ${SPHARK_XDMF_INCLUDE} ${SPHARK_LIBXML2_INCLUDE})
+  target_link_libraries(xdmf_check PRIVATE ${SPHARK_XDMF_LIB} ${SPHARK_XDMFCORE_LIB})
+  set(SPHARK_XDMF_CHECK $<TARGET_FILE:xdmf_check>)
+else()
+  message(WARNING "libxdmf-dev not found: tests/script_formats.py will fail its XDMF checks (install libxdmf-dev)")
+  set(SPHARK_XDMF_CHECK "")
+endif()
+if(TEST script_formats)
+  set_tests_properties(script_formats PROPERTIES ENVIRONMENT
+                       "OMP_NUM_THREADS=1;SPHARK_XDMF_CHECK=${SPHARK_XDMF_CHECK}")
+endif()

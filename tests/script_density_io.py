@@ -75,15 +75,17 @@ with tempfile.TemporaryDirectory() as tmp:
         ref = rho.copy()
     check(no_output_left(tmp, "lattice.hdf5.tmp"), "no temporary file left after success")
 
-    # yt opens the output as a GADGET HDF5 dataset.
+    # yt opens the output through its SWIFT frontend (Header/Code "SWIFT", the Units group).
     try:
         import yt
 
         yt.set_log_level(40)
         ds = yt.load(out)
-        check(type(ds).__name__ == "GadgetHDF5Dataset", f"yt sees a GadgetHDF5Dataset ({type(ds).__name__})")
+        check(type(ds).__name__ == "SwiftDataset", f"yt sees a SwiftDataset ({type(ds).__name__})")
+        check(float(ds.length_unit.to("cm")) == 1.0 and float(ds.mass_unit.to("g")) == 1.0,
+              f"yt's code units are the file's (cgs): {ds.length_unit}, {ds.mass_unit}")
         ad = ds.all_data()
-        m = ad["PartType0", "Masses"].to("code_mass").d
+        m = ad["PartType0", "Mass"].to("code_mass").d  # the SWIFT frontend names Masses "Mass"
         check(len(m) == 4096 and abs(m.sum() - 1.0) < 1e-9, f"yt reads 4096 PartType0 masses summing to 1 ({m.sum():.12f})")
         dens_yt = np.sort(ad["PartType0", "Density"].to("code_mass/code_length**3").d)
         check(np.allclose(dens_yt, np.sort(ref), rtol=1e-9, atol=0), "yt's Density equals the file's values")

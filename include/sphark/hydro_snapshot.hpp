@@ -1,7 +1,8 @@
 // sphark/hydro_snapshot.hpp — snapshots and restarts of a hydrodynamics run.
 //
 // The foundation layout (sphark/snapshot.hpp) plus PartType0/Velocities (N x 3), Density,
-// InternalEnergy, Pressure and SmoothingLength, with an XDMF sidecar for ParaView. A snapshot
+// InternalEnergy, Pressure and SmoothingLength (the names of GADGET and of SWIFT up to 0.8,
+// which yt's frontends know), each with its units, with an XDMF sidecar for ParaView. A snapshot
 // (ours, or SWIFT/GADGET initial conditions with Velocities and InternalEnergy) starts a run.
 #pragma once
 
@@ -12,8 +13,17 @@
 
 namespace sphark {
 
+// Writes the snapshot and its XDMF sidecar; with series set, also the run's temporal collection
+// <folder>/<series>.xmf (see XdmfWrite).
 PetscErrorCode HydroSnapshotWrite(const std::string &path, const HydroSnapshotView &view,
-                                  const SnapshotParameters &parameters);
+                                  const SnapshotParameters &parameters,
+                                  const SnapshotInfo &info = SnapshotInfo(),
+                                  const std::string &series = "");
+
+// The HydroScheme record of a run: gamma (1 for the isothermal gas), kernel, eta, CFL,
+// viscosity and conduction settings, in the unit system `units`.
+SnapshotInfo HydroSnapshotInfo(const HydroOptions &opts, double eta, const UnitSystem &units,
+                               const std::string &run_name);
 
 // Reads positions, masses, velocities (zero if absent), internal energies (required for an
 // ideal gas; finite and non-negative) and, for the continuity equation, densities.

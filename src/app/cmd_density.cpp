@@ -117,6 +117,9 @@ PetscErrorCode RunDensity() {
   PetscFunctionBeginUser;
   DensityOptions o;
   PetscCall(ReadOptions(&o));
+  SnapshotInfo info;
+  PetscCall(UnitSystemFromOptions(&info.units));
+  info.run_name = "density";
   if (cli::HelpRequested()) PetscFunctionReturn(0);
   PetscCall(cli::CheckUnusedOptions());
   PetscMPIInt size;
@@ -160,11 +163,11 @@ PetscErrorCode RunDensity() {
 
   // Output: SmoothingLength, Density (main kernel), Density_<kernel> for each kernel.
   std::vector<SnapshotField> fields = {
-      {"SmoothingLength", res.h.data(), 1, "Distance to the k-th nearest particle (itself first)"},
-      {"Density", res.rho[0].data(), 1, std::string("SPH density, kernel ") + kernels[0].name()}};
+      {"SmoothingLength", res.h.data(), 1, "Distance to the k-th nearest particle (itself first)", {0, 1, 0}},
+      {"Density", res.rho[0].data(), 1, std::string("SPH density, kernel ") + kernels[0].name(), {1, -3, 0}}};
   for (size_t s = 0; s < kernels.size(); ++s)
     fields.push_back({std::string("Density_") + kernels[s].name(), res.rho[s].data(), 1,
-                      std::string("SPH density, kernel ") + kernels[s].description()});
+                      std::string("SPH density, kernel ") + kernels[s].description(), {1, -3, 0}});
   std::string kernel_list;
   for (const auto &k : o.kernels) kernel_list += (kernel_list.empty() ? "" : ",") + k;
   SnapshotParameters params = {{"command", "density"},
@@ -183,7 +186,7 @@ PetscErrorCode RunDensity() {
     params.push_back({"ic_plummer_mass", std::to_string(o.plummer.mass)});
     params.push_back({"ic_plummer_rmax", std::to_string(o.plummer.r_max)});
   }
-  PetscCall(SnapshotWrite(o.output, parts, fields, params));
+  PetscCall(SnapshotWrite(o.output, parts, fields, params, info));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD, "Wrote %s\n", o.output));
   PetscFunctionReturn(0);
 }

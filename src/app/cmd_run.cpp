@@ -395,7 +395,8 @@ PetscErrorCode ViewState(RunContext &c, Vec Y, StateView *v) {
 
 // Prints mass, momentum, energy and the scene's error norms; writes the snapshot.
 PetscErrorCode Report(RunContext &c, Vec Y, double t, int index, const RunOptions &ro,
-                      const SnapshotParameters &params, double *energy_out) {
+                      const SnapshotParameters &params, const SnapshotInfo &info,
+                      double *energy_out) {
   PetscFunctionBeginUser;
   StateView v;
   PetscCall(ViewState(c, Y, &v));
@@ -428,7 +429,7 @@ PetscErrorCode Report(RunContext &c, Vec Y, double t, int index, const RunOption
   char name[PETSC_MAX_PATH_LEN];
   PetscCall(PetscSNPrintf(name, sizeof(name), "%s/%s_%04d.hdf5", ro.snapshot_dir,
                           c.scene ? c.scene->name() : "run", index));
-  PetscCall(HydroSnapshotWrite(name, view, params));
+  PetscCall(HydroSnapshotWrite(name, view, params, info, c.scene ? c.scene->name() : "run"));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD, "           wrote %s\n", name));
   PetscFunctionReturn(0);
 }
@@ -540,6 +541,8 @@ PetscErrorCode RunHydro() {
   RunContext c;
   PetscCall(ReadRunOptions(&ro));
   PetscCall(HydroOptionsFromCommandLine(&ho));
+  UnitSystem units;
+  PetscCall(UnitSystemFromOptions(&units));
   c.progress_s = ro.progress_s;
   PetscMPIInt size;
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
@@ -650,6 +653,9 @@ PetscErrorCode RunHydro() {
   params.push_back({"ts_rtol", ExactText(rtol)});
   params.push_back({"ts_atol", ExactText(atol)});
   if (ro.input[0]) params.push_back({"input", ro.input});
+  params.push_back({"units", units.name});
+  const SnapshotInfo info =
+      HydroSnapshotInfo(ho, c.hydro.eta(), units, c.scene ? c.scene->name() : "run");
   PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                         "sphark run: %s, %" PetscInt_FMT " particles, %d-D, kernel %s (eta %.4g), "
                         "%s density, TS %s (rtol %g, atol %g), t = %g to %g\n",
@@ -664,7 +670,7 @@ PetscErrorCode RunHydro() {
   c.last_progress = c.start;
   double e0 = 0, e1 = 0;
   int index = 0;
-  PetscCall(Report(c, Y, t0, index++, ro, params, &e0));
+  PetscCall(Report(c, Y, t0, index++, ro, params, info, &e0));
   e1 = e0;
   double t = t0;
   while (t < tmax) {
@@ -681,7 +687,7 @@ PetscErrorCode RunHydro() {
                "The integration stopped at t = %g before %g: %s (raise -ts_max_steps?)",
                (double)tr, next, TSConvergedReasons[reason]);
     t = tr;
-    PetscCall(Report(c, Y, t, index++, ro, params, &e1));
+    PetscCall(Report(c, Y, t, index++, ro, params, info, &e1));
     PetscCall(TSSetMaxTime(c.ts, tmax));
   }
   PetscLogDouble end;

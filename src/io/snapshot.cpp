@@ -18,207 +18,90 @@
 #include <iomanip>
 #include <sstream>
 
+#include "io/h5_util.hpp"
+#include "io/swift_metadata.hpp"
+
 namespace sphark {
 namespace {
 
-// Owns one HDF5 identifier and closes it with the matching H5?close.
-class H5Handle {
- public:
-  using Closer = herr_t (*)(hid_t);
-  H5Handle() = default;
-  H5Handle(hid_t id, Closer close) : id_(id), close_(close) {}
-  H5Handle(const H5Handle &) = delete;
-  H5Handle &operator=(const H5Handle &) = delete;
-  H5Handle(H5Handle &&o) noexcept : id_(o.id_), close_(o.close_) { o.id_ = -1; }
-  H5Handle &operator=(H5Handle &&o) noexcept {
-    reset();
-    id_ = o.id_;
-    close_ = o.close_;
-    o.id_ = -1;
-    return *this;
-  }
-  ~H5Handle() { reset(); }
-  void reset() {
-    if (id_ >= 0 && close_) close_(id_);
-    id_ = -1;
-  }
-  hid_t get() const { return id_; }
-  bool ok() const { return id_ >= 0; }
-
- private:
-  hid_t id_ = -1;
-  Closer close_ = nullptr;
-};
-
-// HDF5 prints its own error stack by default; sphark reports errors itself.
-void SilenceHdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
-
-#define CheckH5(expr, ...)                                                         \
-  do {                                                                             \
-    if ((expr) < 0) SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, __VA_ARGS__);   \
-  } while (0)
-
-PetscErrorCode WriteAttribute(hid_t obj, const char *name, hid_t type, hsize_t n,
-                              const void *value, const char *path) {
-  PetscFunctionBeginUser;
-  H5Handle space(n == 0 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, nullptr), H5Sclose);
-  H5Handle attr(H5Acreate2(obj, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-  CheckH5(attr.get(), "Cannot create attribute %s in %s", name, path);
-  CheckH5(H5Awrite(attr.get(), type, value), "Cannot write attribute %s in %s", name, path);
-  PetscFunctionReturn(0);
-}
-
-PetscErrorCode WriteStringAttribute(hid_t obj, const char *name, const std::string &value,
-                                    const char *path) {
-  PetscFunctionBeginUser;
-  H5Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
-  H5Tset_size(type.get(), value.empty() ? 1 : value.size());
-  H5Tset_strpad(type.get(), H5T_STR_NULLPAD);
-  H5Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-  H5Handle attr(H5Acreate2(obj, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
-                H5Aclose);
-  CheckH5(attr.get(), "Cannot create attribute %s in %s", name, path);
-  const char *data = value.empty() ? "" : value.c_str();
-  CheckH5(H5Awrite(attr.get(), type.get(), data), "Cannot write attribute %s in %s", name, path);
-  PetscFunctionReturn(0);
-}
+using io::H5Handle;
+using io::SilenceHdf5;
 
 PetscErrorCode WriteDataset(hid_t group, const char *name, hid_t type, hsize_t n, int ncomp,
                             const void *data, const std::string &description,
+                            const UnitExponents &dims, const UnitSystem &units,
                             const char *path) {
   PetscFunctionBeginUser;
-  hsize_t dims[2] = {n, (hsize_t)ncomp};
-  H5Handle space(H5Screate_simple(ncomp == 1 ? 1 : 2, dims, nullptr), H5Sclose);
+  hsize_t shape[2] = {n, (hsize_t)ncomp};
+  H5Handle space(H5Screate_simple(ncomp == 1 ? 1 : 2, shape, nullptr), H5Sclose);
   H5Handle dset(H5Dcreate2(group, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                 H5Dclose);
-  CheckH5(dset.get(), "Cannot create dataset %s in %s", name, path);
+  SPHARK_CHECK_H5(dset.get(), "Cannot create dataset %s in %s", name, path);
   if (n > 0)
-    CheckH5(H5Dwrite(dset.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
-            "Cannot write dataset %s in %s (disk full?)", name, path);
-  if (!description.empty())
-    PetscCall(WriteStringAttribute(dset.get(), "Description", description, path));
+    SPHARK_CHECK_H5(H5Dwrite(dset.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
+                    "Cannot write dataset %s in %s (disk full?)", name, path);
+  PetscCall(io::WriteUnitAttributes(dset.get(), path, dims, units));
+  PetscCall(io::WriteStringAttribute(dset.get(), "Description",
+                                     description.empty() ? name : description, path));
   PetscFunctionReturn(0);
 }
 
 // Writes the whole snapshot into the open HDF5 file `fid` (named `path`, the temporary name).
 PetscErrorCode WriteFile(hid_t fid, const char *path, const ParticleSet &parts,
                          const std::vector<SnapshotField> &fields,
-                         const SnapshotParameters &parameters) {
+                         const SnapshotParameters &parameters, const SnapshotInfo &info) {
   PetscFunctionBeginUser;
   const PetscInt n = parts.size();
-  struct {
-    hid_t get() const { return id; }
-    hid_t id;
-  } file{fid};
-
-  // Header: the GADGET attributes, gas only (particle type 0).
-  {
-    H5Handle header(H5Gcreate2(file.get(), "Header", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                    H5Gclose);
-    CheckH5(header.get(), "Cannot create group Header in %s", path);
-    const hid_t h = header.get();
-    const Box &box = parts.box;
-    double side = 0;
-    for (int k = 0; k < box.dim; ++k) side = std::max(side, box.len[k]);
-    unsigned int count[6] = {(unsigned int)n, 0, 0, 0, 0, 0};
-    unsigned int high[6] = {(unsigned int)((unsigned long long)n >> 32), 0, 0, 0, 0, 0};
-    double masstable[6] = {0, 0, 0, 0, 0, 0};
-    double boxvec[3], lo[3];
-    int periodic[3];
-    for (int k = 0; k < 3; ++k) {
-      boxvec[k] = k < box.dim ? box.len[k] : 0.0;
-      lo[k] = k < box.dim ? box.lo[k] : 0.0;
-      periodic[k] = k < box.dim && box.periodic[k];
-    }
-    const double redshift = 0, time = parts.time;
-    const int nfiles = 1, dim = box.dim;
-    PetscCall(WriteAttribute(h, "BoxSize", H5T_NATIVE_DOUBLE, 0, &side, path));
-    PetscCall(WriteAttribute(h, "BoxSizeVector", H5T_NATIVE_DOUBLE, 3, boxvec, path));
-    PetscCall(WriteAttribute(h, "BoxOrigin", H5T_NATIVE_DOUBLE, 3, lo, path));
-    PetscCall(WriteAttribute(h, "Periodic", H5T_NATIVE_INT, 3, periodic, path));
-    PetscCall(WriteAttribute(h, "NumPart_ThisFile", H5T_NATIVE_UINT, 6, count, path));
-    PetscCall(WriteAttribute(h, "NumPart_Total", H5T_NATIVE_UINT, 6, count, path));
-    PetscCall(WriteAttribute(h, "NumPart_Total_HighWord", H5T_NATIVE_UINT, 6, high, path));
-    PetscCall(WriteAttribute(h, "MassTable", H5T_NATIVE_DOUBLE, 6, masstable, path));
-    PetscCall(WriteAttribute(h, "Time", H5T_NATIVE_DOUBLE, 0, &time, path));
-    PetscCall(WriteAttribute(h, "Redshift", H5T_NATIVE_DOUBLE, 0, &redshift, path));
-    PetscCall(WriteAttribute(h, "NumFilesPerSnapshot", H5T_NATIVE_INT, 0, &nfiles, path));
-    PetscCall(WriteAttribute(h, "Dimension", H5T_NATIVE_INT, 0, &dim, path));
-  }
+  PetscCall(io::WriteSwiftHeader(fid, path, parts, info));
+  PetscCall(io::WriteSwiftGroups(fid, path, parts, info));
   // Code and Parameters: provenance, so a plot script can label itself.
   {
-    H5Handle code(H5Gcreate2(file.get(), "Code", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-    CheckH5(code.get(), "Cannot create group Code in %s", path);
-    PetscCall(WriteStringAttribute(code.get(), "Code", "sphark", path));
-    PetscCall(WriteStringAttribute(code.get(), "Version", SPHARK_VERSION, path));
-    H5Handle par(H5Gcreate2(file.get(), "Parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                 H5Gclose);
-    CheckH5(par.get(), "Cannot create group Parameters in %s", path);
+    H5Handle code, par;
+    PetscCall(io::CreateGroup(fid, "Code", path, &code));
+    PetscCall(io::WriteStringAttribute(code.get(), "Code", "sphark", path));
+    PetscCall(io::WriteStringAttribute(code.get(), "Version", SPHARK_VERSION, path));
+    PetscCall(io::CreateGroup(fid, "Parameters", path, &par));
     for (const auto &[key, value] : parameters)
-      PetscCall(WriteStringAttribute(par.get(), key.c_str(), value, path));
+      PetscCall(io::WriteStringAttribute(par.get(), key.c_str(), value, path));
   }
   // PartType0: the particles and the solver's fields.
   {
-    H5Handle gas(H5Gcreate2(file.get(), "PartType0", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                 H5Gclose);
-    CheckH5(gas.get(), "Cannot create group PartType0 in %s", path);
+    H5Handle gas;
+    PetscCall(io::CreateGroup(fid, "PartType0", path, &gas));
     const hid_t g = gas.get();
+    const UnitSystem &u = info.units;
     PetscCall(WriteDataset(g, "Coordinates", H5T_NATIVE_DOUBLE, n, 3, parts.x.data(),
-                           "Particle positions (zero-padded below 3-D)", path));
+                           "Co-moving position of the particles (zero-padded below 3-D)",
+                           {0, 1, 0}, u, path));
     PetscCall(WriteDataset(g, "Masses", H5T_NATIVE_DOUBLE, n, 1, parts.mass.data(),
-                           "Particle masses", path));
-    PetscCall(WriteDataset(g, "ParticleIDs", H5T_NATIVE_INT64, n, 1, parts.id.data(),
-                           "Unique particle identifiers", path));
+                           "Masses of the particles", {1, 0, 0}, u, path));
+    std::vector<unsigned long long> ids(parts.id.begin(), parts.id.end());
+    PetscCall(WriteDataset(g, "ParticleIDs", H5T_NATIVE_ULLONG, n, 1, ids.data(),
+                           "Unique ID of the particles", {0, 0, 0}, u, path));
     for (const SnapshotField &f : fields)
       PetscCall(WriteDataset(g, f.name.c_str(), H5T_NATIVE_DOUBLE, n, f.ncomp, f.data,
-                             f.description, path));
+                             f.description, f.units, u, path));
   }
-  CheckH5(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), "Cannot flush %s (disk full?)", path);
+  SPHARK_CHECK_H5(H5Fflush(fid, H5F_SCOPE_GLOBAL), "Cannot flush %s (disk full?)", path);
   PetscFunctionReturn(0);
 }
 
 // Creates `path` through PETSc's HDF5 viewer and writes the snapshot into it.
 PetscErrorCode WriteThroughViewer(const char *path, const ParticleSet &parts,
                                   const std::vector<SnapshotField> &fields,
-                                  const SnapshotParameters &parameters) {
+                                  const SnapshotParameters &parameters,
+                                  const SnapshotInfo &info) {
   PetscFunctionBeginUser;
   PetscViewer viewer;
   PetscCall(PetscViewerHDF5Open(PETSC_COMM_SELF, path, FILE_MODE_WRITE, &viewer));
   hid_t fid;
   PetscErrorCode ierr = PetscViewerHDF5GetFileId(viewer, &fid);
-  if (!ierr) ierr = WriteFile(fid, path, parts, fields, parameters);
+  if (!ierr) ierr = WriteFile(fid, path, parts, fields, parameters, info);
   PetscCall(PetscViewerDestroy(&viewer));
   PetscCall(ierr);
   PetscFunctionReturn(0);
 }
 
-// The XDMF sidecar that lets ParaView open the snapshot (particles as a Polyvertex grid).
-std::string XdmfText(const std::string &h5name, PetscInt n, double time,
-                     const std::vector<SnapshotField> &fields) {
-  std::ostringstream s;
-  auto item = [&](const std::string &name, int ncomp) {
-    s << "<DataItem Dimensions=\"" << n;
-    if (ncomp > 1) s << " " << ncomp;
-    s << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5name << ":/PartType0/"
-      << name << "</DataItem>";
-  };
-  s << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"2.0\">\n"
-    << " <Domain>\n  <Grid Name=\"PartType0\" GridType=\"Uniform\">\n   <Time Value=\""
-    << std::setprecision(17) << time << "\"/>\n   <Topology TopologyType=\"Polyvertex\" "
-    << "NumberOfElements=\"" << n << "\"/>\n   <Geometry GeometryType=\"XYZ\">\n    ";
-  item("Coordinates", 3);
-  s << "\n   </Geometry>\n";
-  std::vector<std::pair<std::string, int>> all = {{"Masses", 1}};
-  for (const SnapshotField &f : fields) all.push_back({f.name, f.ncomp});
-  for (const auto &[name, ncomp] : all) {
-    s << "   <Attribute Name=\"" << name << "\" AttributeType=\""
-      << (ncomp == 3 ? "Vector" : "Scalar") << "\" Center=\"Node\">\n    ";
-    item(name, ncomp);
-    s << "\n   </Attribute>\n";
-  }
-  s << "  </Grid>\n </Domain>\n</Xdmf>\n";
-  return s.str();
-}
 // Reads a numeric attribute of up to `max` values; returns the count read (0 if absent).
 int ReadAttribute(hid_t obj, const char *name, hid_t memtype, void *out, int max) {
   if (H5Aexists(obj, name) <= 0) return 0;
@@ -293,13 +176,13 @@ PetscErrorCode CheckWritable(const std::string &path) {
 
 PetscErrorCode SnapshotWrite(const std::string &path, const ParticleSet &parts,
                              const std::vector<SnapshotField> &fields,
-                             const SnapshotParameters &parameters) {
+                             const SnapshotParameters &parameters, const SnapshotInfo &info) {
   PetscFunctionBeginUser;
   SilenceHdf5();
   PetscCall(CheckWritable(path));
   const std::string tmp = path + ".tmp." + std::to_string((long)getpid());
   // Write the temporary file; on any failure remove it and pass the error on.
-  PetscErrorCode ierr = WriteThroughViewer(tmp.c_str(), parts, fields, parameters);
+  PetscErrorCode ierr = WriteThroughViewer(tmp.c_str(), parts, fields, parameters, info);
   if (ierr) {
     std::remove(tmp.c_str());
     PetscCall(ierr);
@@ -309,24 +192,6 @@ PetscErrorCode SnapshotWrite(const std::string &path, const ParticleSet &parts,
     std::remove(tmp.c_str());
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot rename %s to %s: %s", tmp.c_str(),
             path.c_str(), std::strerror(err));
-  }
-  PetscFunctionReturn(0);
-}
-
-PetscErrorCode XdmfWrite(const std::string &h5path, PetscInt n, double time,
-                         const std::vector<SnapshotField> &fields) {
-  PetscFunctionBeginUser;
-  const std::string xmf = h5path.substr(0, h5path.rfind('.')) + ".xmf";
-  const std::string tmp = xmf + ".tmp." + std::to_string((long)getpid());
-  const std::string text =
-      XdmfText(std::filesystem::path(h5path).filename().string(), n, time, fields);
-  FILE *f = std::fopen(tmp.c_str(), "w");
-  PetscCheck(f, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Cannot create %s", tmp.c_str());
-  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  const bool closed = std::fclose(f) == 0;
-  if (!ok || !closed || std::rename(tmp.c_str(), xmf.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "Cannot write %s (disk full?)", xmf.c_str());
   }
   PetscFunctionReturn(0);
 }
