@@ -74,8 +74,12 @@ def difference(a, b):
 
 
 def digest(folder):
+    """File contents by name, without the run's XDMF time series (NAME.xmf, rewritten at every
+    snapshot to list them all)."""
     out = {}
     for name in sorted(os.listdir(folder)):
+        if name.endswith(".xmf") and "_" not in name:
+            continue
         with open(os.path.join(folder, name), "rb") as f:
             out[name] = hashlib.sha256(f.read()).hexdigest()
     return out
@@ -185,19 +189,21 @@ with tempfile.TemporaryDirectory() as tmp:
     check(rc == 0 and log.count("checkpoint at t") >= 2 and os.path.exists(os.path.join(w, "sod1d_restart.hdf5")),
           f"-checkpoint_wall 0.05 writes checkpoints during the run ({log.count('checkpoint at t')})")
 
-    # A second signal ends the process at once.
+    # A second signal ends the process at once (sod3d at its default size: steps of ~0.1 s).
     q = os.path.join(tmp, "twice")
-    p = subprocess.Popen(command("sod3d", q, "-scene_nl", "16"), stdout=subprocess.PIPE,
-                         stderr=subprocess.STDOUT, text=True)
+    p = subprocess.Popen(command("sod3d", q), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     t0 = time.time()
     while not os.path.exists(os.path.join(q, "sod3d_0000.hdf5")) and p.poll() is None and time.time() - t0 < 120:
         time.sleep(0.01)
     p.send_signal(signal.SIGTERM)
-    time.sleep(0.3)  # a second signal sent while the first is pending would merge with it
+    seen = ""
+    while "signal received" not in seen and p.poll() is None:
+        seen += p.stderr.readline()
     t1 = time.time()
     p.send_signal(signal.SIGTERM)
-    out, _ = p.communicate(timeout=60)
-    check(p.returncode != 0 and "second signal" in out and time.time() - t1 < 5,
+    err = seen + p.stderr.read()
+    p.wait(timeout=60)
+    check(p.returncode == 128 + signal.SIGTERM and "second signal" in err and time.time() - t1 < 5,
           f"a second SIGTERM stops at once (rc={p.returncode}, {time.time() - t1:.2f} s)")
 
     # Output folder: empty, or a file, is refused before anything is written.

@@ -50,7 +50,8 @@ PetscErrorCode CompareParameters(const std::string &path, const SnapshotParamete
 // Writes a checkpoint: the snapshot `view` with `parameters` plus the integrator's state
 // (n particles x bs values, as in the state vector). Through a temporary name and a rename.
 PetscErrorCode CheckpointWrite(const std::string &path, const HydroSnapshotView &view,
-                               const SnapshotParameters &parameters, const double *state,
+                               const SnapshotParameters &parameters, const SnapshotInfo &info,
+                               const double *state,
                                PetscInt n, int bs);
 
 // Reads the integrator state of a checkpoint (found = false for a plain snapshot); checks that

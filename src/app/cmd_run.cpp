@@ -66,6 +66,7 @@ struct RunContext {
   // Snapshots and checkpoints (include/sphark/checkpoint.hpp).
   RunPosition position;           // output schedule, end time, energy at the start, TS type
   SnapshotParameters params;      // the run's settings, stored in every snapshot
+  SnapshotInfo info;              // units and the scheme's record (SWIFT's groups)
   std::string dir, name;          // snapshot folder and base name
   PetscInt64 next_index = 0;      // the snapshot the integration is heading for
   double checkpoint_wall = 0;     // seconds of wall time between checkpoints (0: none)
@@ -456,7 +457,7 @@ PetscErrorCode WriteCheckpoint(RunContext &c, Vec Y, double t) {
   HydroSnapshotView view{t, &v.parts, &v.velocity, &v.aux, &v.energy};
   const PetscScalar *y;
   PetscCall(VecGetArrayRead(Y, &y));
-  PetscErrorCode ierr = CheckpointWrite(CheckpointPath(c.dir, c.name), view, params, y,
+  PetscErrorCode ierr = CheckpointWrite(CheckpointPath(c.dir, c.name), view, params, c.info, y,
                                         c.hydro.size(), c.layout.bs);
   PetscCall(VecRestoreArrayRead(Y, &y));
   PetscCall(ierr);
@@ -536,7 +537,7 @@ PetscErrorCode Report(RunContext &c, Vec Y, double t, PetscInt64 index, const Ru
   PetscCall(Position(c, t, index + 1, &pos));
   SnapshotParameters params = c.params;
   for (const auto &kv : RunPositionParameters(pos)) params.push_back(kv);
-  PetscCall(HydroSnapshotWrite(name, view, params));
+  PetscCall(HydroSnapshotWrite(name, view, params, c.info, c.name));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD, "           wrote %s\n", name.c_str()));
   PetscFunctionReturn(0);
 }
@@ -648,6 +649,8 @@ PetscErrorCode RunHydro() {
   RunContext c;
   PetscCall(ReadRunOptions(&ro));
   PetscCall(HydroOptionsFromCommandLine(&ho));
+  UnitSystem units;
+  PetscCall(UnitSystemFromOptions(&units));
   c.progress_s = ro.progress_s;
   PetscMPIInt size;
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
@@ -788,7 +791,9 @@ PetscErrorCode RunHydro() {
   params.push_back({"ts_rtol", ExactText(rtol)});
   params.push_back({"ts_atol", ExactText(atol)});
   if (input[0]) params.push_back({"input", input});
+  params.push_back({"units", units.name});
   c.params = params;
+  c.info = HydroSnapshotInfo(ho, c.hydro.eta(), units, c.scene ? c.scene->name() : "run");
 
   // Output: the folder, the snapshot schedule (continued when resuming), no file replaced.
   PetscCall(PrepareOutputFolder(ro.snapshot_dir, "-snapshot_dir"));

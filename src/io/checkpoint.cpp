@@ -171,16 +171,19 @@ PetscErrorCode CompareParameters(const std::string &path, const SnapshotParamete
 }
 
 PetscErrorCode CheckpointWrite(const std::string &path, const HydroSnapshotView &v,
-                               const SnapshotParameters &parameters, const double *state,
+                               const SnapshotParameters &parameters, const SnapshotInfo &info,
+                               const double *state,
                                PetscInt n, int bs) {
   PetscFunctionBeginUser;
+  const UnitExponents velocity{0, 1, -1}, density{1, -3, 0}, pressure{1, -1, -2},
+      length{0, 1, 0}, specific_energy{0, 2, -2};
   std::vector<SnapshotField> fields = {
-      {"Velocities", v.velocity->data(), 3, "Particle velocities (zero-padded below 3-D)"},
-      {"Density", v.aux->rho.data(), 1, "SPH density"},
-      {"Pressure", v.aux->pressure.data(), 1, "Pressure from the equation of state"},
-      {"SmoothingLength", v.aux->h.data(), 1, "Kernel support radius h"}};
+      {"Velocities", v.velocity->data(), 3, "Peculiar velocities of the particles (zero-padded below 3-D)", velocity},
+      {"Density", v.aux->rho.data(), 1, "SPH density of the particles", density},
+      {"Pressure", v.aux->pressure.data(), 1, "Pressures of the particles (equation of state)", pressure},
+      {"SmoothingLength", v.aux->h.data(), 1, "Kernel support radius h of the particles (W = 0 beyond h)", length}};
   if (!v.energy->empty())
-    fields.push_back({"InternalEnergy", v.energy->data(), 1, "Specific internal energy"});
+    fields.push_back({"InternalEnergy", v.energy->data(), 1, "Specific internal energies of the particles", specific_energy});
   PetscCheck(n == v.parts->size(), PETSC_COMM_SELF, PETSC_ERR_ARG_SIZ,
              "Checkpoint of %" PetscInt_FMT " particles with a state of %" PetscInt_FMT, v.parts->size(), n);
   fields.push_back({"IntegratorState", state, bs,
@@ -188,7 +191,7 @@ PetscErrorCode CheckpointWrite(const std::string &path, const HydroSnapshotView 
                     "particle: r, v, [rho], [e]"});
   ParticleSet parts = *v.parts;
   parts.time = v.time;
-  PetscCall(SnapshotWrite(path, parts, fields, parameters));  // temporary name, then rename
+  PetscCall(SnapshotWrite(path, parts, fields, parameters, info));  // temporary, then rename
   PetscFunctionReturn(0);
 }
 
