@@ -23,6 +23,7 @@ Writes OUTDIR/defaults_study.csv. Figures, not a test.
 import csv
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -79,6 +80,7 @@ DONE = re.compile(r"Done: (\d+) steps, (\d+) rejected, (\d+) F evaluations, rela
 
 
 def run(opts, extra, folder):
+    shutil.rmtree(folder, ignore_errors=True)  # a fresh folder: only this run's snapshots
     cmd = [exe, "run", "-options_file", os.path.join(root, "options", opts), "-snapshot_dir", folder,
            "-sph_progress", "0", *extra]
     p = subprocess.run(cmd, capture_output=True, text=True)

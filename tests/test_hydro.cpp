@@ -2,15 +2,12 @@
 //  * F from the tree traversal equals an O(N^2) evaluation of the same formulas;
 //  * sum_a m_a dv_a/dt = 0 (momentum) and dE/dt = sum_a m_a (v_a . dv_a/dt + de_a/dt) = 0 with
 //    summation density, to round-off;
-//  * h_a = eta (m_a / rho_a)^(1/d) holds to the h tolerance; F agrees with a fresh evaluation to
-//    the h tolerance whatever came before; threads change nothing;
+//  * h_a = eta (m_a / rho_a)^(1/d) holds to the h tolerance; F is pure; threads change nothing;
 //  * a uniform lattice at rest has density 1 and no acceleration.
 #include <gtest/gtest.h>
 #include <omp.h>
 
-#include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -257,45 +254,22 @@ TEST(Hydro, SmoothingLengthSatisfiesItsDefinition) {
   EXPECT_NEAR(hydro.eta(), 2.254, 0.001) << "SWIFT's eta for the cubic spline in 3-D";
 }
 
-// The largest difference between two right-hand sides, relative to each component's scale (the
-// largest |f| of that component over the particles).
-double RelativeDifference(const std::vector<double> &f, const std::vector<double> &g, int bs) {
-  double worst = 0;
-  for (int c = 0; c < bs; ++c) {
-    double scale = 0, diff = 0;
-    for (size_t i = c; i < f.size(); i += bs) {
-      scale = std::max(scale, std::fabs(f[i]));
-      diff = std::max(diff, std::fabs(f[i] - g[i]));
-    }
-    if (scale > 0) worst = std::max(worst, diff / scale);
-  }
-  return worst;
-}
-
-// What F keeps between calls (lists, h guesses) changes its result by at most 10 h_tol relative
-// (include/sphark/hydro.hpp), at the default h tolerance 1e-13; seen: 1e-13 to 3e-13.
-constexpr double kHistoryBound = 1e-12;
-
-TEST(Hydro, ThreadIndependentAndWithinTheHToleranceOfAFreshCall) {
+TEST(Hydro, IsPureAndThreadIndependent) {
   Problem p = RandomProblem(3, 6000, true, true, false, 9);
   Problem q = RandomProblem(3, 6000, true, true, false, 10);
-  const int bs = p.layout.bs;
+  Hydro hydro;
+  ASSERT_EQ(hydro.Setup(AllPhysicsOn(), p.box, p.mass, p.layout), 0);
   std::vector<double> f1(p.y.size()), f2(p.y.size()), f3(p.y.size()), g(p.y.size());
   const int threads = omp_get_max_threads();
-  // The same calls on 1 and on 2 threads: bit for bit the same.
-  for (int t : {1, 2}) {
-    Hydro hydro;
-    ASSERT_EQ(hydro.Setup(AllPhysicsOn(), p.box, p.mass, p.layout), 0);
-    omp_set_num_threads(t);
-    ASSERT_EQ(hydro.Rhs(p.y.data(), f1.data()), 0);
-    ASSERT_EQ(hydro.Rhs(q.y.data(), g.data()), 0);  // another state in between
-    ASSERT_EQ(hydro.Rhs(p.y.data(), t == 1 ? f2.data() : f3.data()), 0);
-  }
+  omp_set_num_threads(1);
+  ASSERT_EQ(hydro.Rhs(p.y.data(), f1.data()), 0);
+  omp_set_num_threads(std::max(2, threads));
+  ASSERT_EQ(hydro.Rhs(q.y.data(), g.data()), 0);  // another state in between
+  ASSERT_EQ(hydro.Rhs(p.y.data(), f2.data()), 0);
+  ASSERT_EQ(hydro.Rhs(p.y.data(), f3.data()), 0);
   omp_set_num_threads(threads);
-  EXPECT_EQ(f2, f3) << "1 thread and 2 threads must agree bit for bit";
-  const double diff = RelativeDifference(f1, f2, bs);
-  std::printf("F at the same Y after another state: relative difference %.2e\n", diff);
-  EXPECT_LE(diff, kHistoryBound) << "F must not depend on earlier calls beyond the h tolerance";
+  EXPECT_EQ(f1, f2) << "1 thread and 2 threads must agree bit for bit";
+  EXPECT_EQ(f2, f3) << "F must not depend on earlier calls";
 }
 
 TEST(Hydro, UniformLatticeAtRestIsInEquilibrium) {
@@ -326,56 +300,40 @@ TEST(Hydro, UniformLatticeAtRestIsInEquilibrium) {
   }
 }
 
-// Whatever was evaluated before, F at a state agrees with a fresh evaluation (a new Hydro: no
-// lists, no h guesses) to kHistoryBound, over a sequence of slightly moved states with a particle
-// crossing a periodic face, the same state again, a move past the skin, and an expansion (h
-// grows); the reused lists are rebuilt exactly when the skin criterion requires it. The reused
-// state runs on 2 threads, the fresh ones on 1.
-TEST(Hydro, ReusedStateAgreesWithAFreshEvaluation) {
+// Verlet lists reused between calls give F bit for bit equal to a search at every call
+// (-sph_neighbour_skin 0), over a sequence of slightly moved states, some particles crossing a
+// periodic face, then a move past the skin, and an expansion (h grows); the reused lists are
+// rebuilt exactly when the skin criterion requires it. Run with 2 threads for the reused lists
+// and 1 for the fresh ones: thread counts must not matter either.
+TEST(Hydro, ReusedNeighbourListsEqualFreshSearch) {
   Problem p = RandomProblem(3, 6000, true, true, false, 11);
   const int bs = p.layout.bs;
   // Particle 0 just below the upper x face, moving up: it crosses during the small moves.
   p.y[p.layout.r] = p.box.lo[0] + p.box.len[0] - 1e-4;
   p.y[p.layout.v] = 0.4;
-  HydroOptions opts = AllPhysicsOn();
-  opts.neighbour_skin = 0.2;
-  Hydro reuse;
-  ASSERT_EQ(reuse.Setup(opts, p.box, p.mass, p.layout), 0);
+  HydroOptions reuse_opts = AllPhysicsOn(), fresh_opts = AllPhysicsOn();
+  reuse_opts.neighbour_skin = 0.2;
+  fresh_opts.neighbour_skin = 0;
+  Hydro reuse, fresh;
+  ASSERT_EQ(reuse.Setup(reuse_opts, p.box, p.mass, p.layout), 0);
+  ASSERT_EQ(fresh.Setup(fresh_opts, p.box, p.mass, p.layout), 0);
   const int threads = omp_get_max_threads();
   std::vector<double> y = p.y, f1(y.size()), f2(y.size());
   auto drift = [&](double dt) {
     for (PetscInt a = 0; a < 6000; ++a)
       for (int k = 0; k < 3; ++k) y[a * bs + p.layout.r + k] += dt * y[a * bs + p.layout.v + k];
   };
-  double worst = 0;
   auto compare = [&](const char *what) {
-    Hydro fresh;
-    ASSERT_EQ(fresh.Setup(opts, p.box, p.mass, p.layout), 0);
     omp_set_num_threads(1);
     ASSERT_EQ(fresh.Rhs(y.data(), f1.data()), 0);
     omp_set_num_threads(std::max(2, threads));
     ASSERT_EQ(reuse.Rhs(y.data(), f2.data()), 0);
     omp_set_num_threads(threads);
-    const double diff = RelativeDifference(f1, f2, bs);
-    worst = std::max(worst, diff);
-    EXPECT_LE(diff, kHistoryBound) << what << ": F must agree with a fresh evaluation";
-    double h_diff = 0;
-    for (PetscInt a = 0; a < 6000; ++a)
-      h_diff = std::max(h_diff, std::fabs(fresh.last().h[a] / reuse.last().h[a] - 1));
-    EXPECT_LE(h_diff, 1e-12) << what;
-    // The gather and scatter sets are the same sets (in list order: compare them sorted).
-    for (const bool gather : {true, false}) {
-      const NeighbourList &lf = gather ? fresh.gather() : fresh.scatter();
-      const NeighbourList &lr = gather ? reuse.gather() : reuse.scatter();
-      ASSERT_EQ(lf.offset, lr.offset) << what;
-      for (PetscInt a = 0; a < 6000; ++a) {
-        std::vector<PetscInt> sf(lf.index.begin() + lf.offset[a], lf.index.begin() + lf.offset[a + 1]);
-        std::vector<PetscInt> sr(lr.index.begin() + lr.offset[a], lr.index.begin() + lr.offset[a + 1]);
-        std::sort(sf.begin(), sf.end());
-        std::sort(sr.begin(), sr.end());
-        ASSERT_EQ(sf, sr) << what << ", particle " << a;
-      }
-    }
+    EXPECT_EQ(f1, f2) << what << ": reused lists must give the F of a fresh search";
+    EXPECT_EQ(fresh.last().h, reuse.last().h) << what;
+    EXPECT_EQ(fresh.gather().offset, reuse.gather().offset) << what;
+    EXPECT_EQ(fresh.gather().index, reuse.gather().index) << what;
+    EXPECT_EQ(fresh.scatter().index, reuse.scatter().index) << what;
   };
   compare("initial state");
   const PetscInt built = reuse.rebuilds();
@@ -389,6 +347,7 @@ TEST(Hydro, ReusedStateAgreesWithAFreshEvaluation) {
   }
   EXPECT_TRUE(crossed) << "particle 0 should have crossed the periodic face";
   EXPECT_EQ(reuse.rebuilds(), built) << "small moves must not rebuild the lists";
+  EXPECT_GE(fresh.rebuilds(), 5) << "skin 0 rebuilds at every call";
   // The same state again: nothing moved, nothing rebuilt.
   compare("repeated state");
   EXPECT_EQ(reuse.rebuilds(), built);
@@ -406,5 +365,4 @@ TEST(Hydro, ReusedStateAgreesWithAFreshEvaluation) {
     }
   compare("expansion");
   EXPECT_GT(reuse.rebuilds(), built2) << "h growing past the skin must rebuild the lists";
-  std::printf("largest relative difference from a fresh evaluation: %.2e\n", worst);
 }

@@ -7,12 +7,10 @@
 // (Monaghan 1997, J. Comput. Phys. 136, 298) with an optional Balsara (1995) switch;
 // artificial conductivity (Price 2008, J. Comput. Phys. 227, 10040). Kernel support radius h.
 //
-// F is a function of Y: every call recomputes h and all auxiliaries from Y. What a call keeps
-// for the next changes the cost, and the result only within the h tolerance: the Verlet lists
-// with a skin (include/sphark/verlet_list.hpp) are reused while the skin criterion allows, and
-// each h solve starts from the h of the previous call. Two calls at the same Y agree to within
-// 10 -sph_h_tol relative, whatever was evaluated in between (tested); results do not depend
-// on the number of threads. ResetHistory() makes the next call start afresh.
+// F is a pure function of Y: every call recomputes h and all auxiliaries from Y alone. The
+// neighbour structure (Verlet lists with a skin, include/sphark/verlet_list.hpp) is reused
+// between calls while the skin criterion allows, which changes the cost and nothing else: every
+// sum runs over the particles that a fresh search would find, in the same (index) order.
 #pragma once
 
 #include <petscsys.h>
@@ -105,17 +103,16 @@ class Hydro {
   // Number of (re)builds of the neighbour structure so far (statistics only).
   PetscInt rebuilds() const { return verlet_.builds(); }
 
-  // Forgets what earlier calls left for the next one (Verlet lists, h guesses): the next call
-  // starts afresh, as the first after Setup. A checkpoint calls it, so that the resumed run and
-  // the uninterrupted one evaluate the same F from there on.
+  // Forgets the neighbour structure kept between calls (it is rebuilt at the next call): the
+  // cost of the next call changes, its result does not.
   void ResetHistory();
 
   // The neighbour structure of the most recent Rhs/Auxiliaries/CflTimeStep evaluation, for
   // modules that add pair terms without a second search (e.g. the implicit physics):
   // gather(a) = {b : r_ab < h_a}, scatter(a) = {b : r_ab < h_b} (a itself included in both),
   // the positions wrapped into the box (3 per particle) and the box. The two lists are built
-  // on the first request after an evaluation (a run that needs none builds none); a list's
-  // order is that of the Verlet list, not sorted.
+  // on the first request after an evaluation (a run that needs none builds none), sorted by
+  // index.
   const NeighbourList &gather() const;
   const NeighbourList &scatter() const;
   const std::vector<double> &wrapped_positions() const { return xw_; }
@@ -159,9 +156,9 @@ class Hydro {
   PetscInt geometry_count_ = 0;
   std::vector<double> mass_;
 
-  // What one call leaves for the next (see DensityPass).
+  // The neighbour structure, kept between calls (see DensityPass).
   VerletList verlet_;
-  bool h_valid_ = false;                    // aux_.h holds the converged h of the last call
+  bool h_valid_ = false;                    // aux_.h holds the h of the last call
   std::vector<double> radius_;              // list radii of a rebuild
   double skin_ = 0.2;                       // the skin of the current lists (x h)
   double step_move_ = 0;                    // largest move per call since the build, x h (skin choice)
@@ -189,6 +186,7 @@ class Hydro {
     std::vector<double> cand_r;             // their distances
     std::vector<double> list_r;             // distances to the particles of one Verlet list
     std::vector<double> work_r, work_m;     // distances and masses of those inside the work radius
+    std::vector<double> term_f, term_d;     // their density-sum terms
     std::vector<PetscInt> pair_b;           // the force pass: one particle's pairs ...
     std::vector<double> pair_dx, pair_r;    // ... their separations (3 each) and distances
     std::vector<PetscInt> knn_index;        // k-NN buffers of a rebuild's radius estimate

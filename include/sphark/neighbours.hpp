@@ -111,9 +111,8 @@ class KdTree {
 
   // Symmetric radius lists (the Verlet lists of include/sphark/verlet_list.hpp): for every
   // particle i, every j with distance2(x_i, x_j) < max(R_i, R_j)^2, i itself included, with
-  // R = radius[original index]; in CSR form by original index (offset has n + 1 entries). A
-  // list is in the tree order of its members (deterministic: it depends on the tree alone), not
-  // sorted. Leaf by leaf, threaded: a leaf finds the leaves within reach of its bounding box
+  // R = radius[original index]; in CSR form by original index (offset has n + 1 entries), each
+  // list sorted by index. Leaf by leaf, threaded: a leaf finds the leaves within reach of its bounding box
   // once; its points then test those leaves' points two at a time (SSE2). Errors if a radius is
   // not positive and finite.
   PetscErrorCode SymmetricWithin(const double *radius, std::vector<PetscInt> *offset,

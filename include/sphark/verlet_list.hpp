@@ -10,9 +10,11 @@
 //
 // The lists are symmetric, list(a) = {b : r_ab < max(R_a, R_b)} at the build (a included),
 // so that both halves of an SPH pair sum — b inside h_a ("gather") and a inside h_b
-// ("scatter") — are found in list(a) alone. A list's order is that of the k-d tree over the
-// build positions (KdTree::SymmetricWithin): deterministic, not sorted by index. The tree is
-// kept for the rare particle that needs more than its list (ForEachNear).
+// ("scatter") — are found in list(a) alone. Every list is sorted by particle index: a sum over
+// a list filtered by a current distance criterion adds the same terms in the same order as a
+// sum over the same criterion from any other (fresh) list, so results do not depend on when
+// the lists were built. The k-d tree over the build positions is kept for the rare particle
+// that needs more than its list (ForEachNear).
 #pragma once
 
 #include <petscsys.h>

@@ -9,10 +9,9 @@
 // whose boxes come within max(R of its points, R of theirs) of its own box (one traversal per
 // leaf instead of one per point); each point then prunes those leaves by its own distance bound
 // and tests the survivors' points two at a time (SSE2), against max(R_i^2, R_j^2) per pair.
-// Lists come out in the tree order of their members: deterministic for given positions and
-// radii (the tree depends on the positions only), whatever the number of threads. Distances are
-// minimum-image: a radius beyond half a periodic side finds each particle once, at its nearest
-// image.
+// Each list is then sorted by index, so that it is the same sequence whatever tree found it.
+// Distances are minimum-image: a radius beyond half a periodic side finds each particle once, at
+// its nearest image.
 #include <omp.h>
 
 #include <algorithm>
@@ -131,10 +130,12 @@ PetscErrorCode KdTree::SymmetricWithinT(const double *radius, std::vector<PetscI
   (*offset)[0] = 0;
   for (PetscInt i = 0; i < n; ++i) (*offset)[i + 1] = (*offset)[i] + count[i];
   index->resize((size_t)(*offset)[n]);
-#pragma omp parallel for schedule(static) num_threads(nthreads)
+#pragma omp parallel for schedule(dynamic, 256) num_threads(nthreads)
   for (PetscInt i = 0; i < n; ++i) {
     const PetscInt *from = buffers[owner[i]].data() + start[i];
-    std::copy(from, from + count[i], index->begin() + (*offset)[i]);
+    PetscInt *to = index->data() + (*offset)[i];
+    std::copy(from, from + count[i], to);
+    std::sort(to, to + count[i]);
   }
   PetscFunctionReturn(0);
 }

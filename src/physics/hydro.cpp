@@ -9,11 +9,14 @@
 //   3. pressures, sound speeds and the switches; 4. the force pass, one visit per pair in its
 //      list (src/physics/hydro_forces.cpp).
 //
-// What a call keeps for the next: the lists (reused while every particle's support stays inside
-// its list: the result is the same as with fresh lists up to the order of the sums, that is to
-// round-off), and the converged h, from which the next h solve starts (the result then agrees
-// with a solve from any other start to within the h tolerance). Every particle's result is
-// computed by one thread: results do not depend on the number of threads.
+// Purity. The result must not depend on whether the lists were reused: every sum runs over a
+// list sorted by particle index, and terms outside the kernel support are exact zeros, so any
+// list that covers the support gives the same bits; the sums are taken in fixed lanes
+// (src/physics/lane_sums.hpp), so the vector width does not matter either. The initial guesses
+// for h depend on Y alone: particles are taken along a Morton curve of the current positions in
+// chunks of 32; a chunk's first particle starts from the distance to its k-th nearest neighbour,
+// the others from their predecessor's converged h. Every particle's result is computed by one
+// thread: results do not depend on the number of threads either.
 #include "sphark/hydro.hpp"
 
 #include <omp.h>
@@ -129,7 +132,7 @@ void Hydro::ResetHistory() {
 
 // New Verlet lists at the current (wrapped) positions, radius (1 + skin) h with h from the last
 // call (have_h) or, lacking it, the distance to the guess_k_-th nearest neighbour. The radii
-// set the cost; F does not depend on them beyond the order of its sums.
+// only set the cost: any lists give the same F.
 PetscErrorCode Hydro::RebuildNeighbours(bool have_h) {
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(ev_tree, 0, 0, 0, 0));
@@ -210,19 +213,11 @@ PetscErrorCode Hydro::DensityPass(const double *y) {
     w.uncovered = false;
   }
   const bool summation = opts_.density == DensityMethod::kSummation;
-  if (summation && h_valid_) {
-    // Each h from the h of the previous call.
-#pragma omp parallel if (par)
-    {
-      const int t = omp_get_thread_num();
-      ThreadWork &w = work_[t];
-#pragma omp for schedule(dynamic, 64)
-      for (PetscInt a = 0; a < n_; ++a)
-        if ((this->*solve_)(a, t, aux_.h[a])) w.failed = 2;
-    }
-  } else if (summation) {
-    // No previous h: chunks of consecutive particles along the space-filling curve; the first
-    // particle of a chunk starts from the k-NN guess, the others from their predecessor's h.
+  if (summation) {
+    // Chunks of consecutive particles along the space-filling curve: the first particle of a
+    // chunk starts its h from the k-NN guess, the others from their predecessor's converged h.
+    // Chunks, not threads, define the guesses, so results do not depend on the thread count,
+    // and the guesses depend on Y alone.
     PetscCall(PetscLogEventBegin(ev_tree, 0, 0, 0, 0));
     SpaceFillingOrder();
     PetscCall(PetscLogEventEnd(ev_tree, 0, 0, 0, 0));
@@ -308,8 +303,8 @@ PetscErrorCode Hydro::Rhs(const double *y, double *f) {
     (this->*force_)(y, f);
   }
   PetscCall(PetscLogEventEnd(ev_force, 0, 0, 0, 0));
-  // Remember the state: a CFL query at the same Y reuses h and v_sig (as a new evaluation
-  // there would, up to the h tolerance).
+  // Remember the state: a CFL query at the same Y reuses h and v_sig (bit-identical inputs give
+  // bit-identical results, so this changes nothing but the cost).
   std::copy(y, y + (size_t)n_ * layout_.bs, rhs_state_.begin());
   rhs_state_valid_ = true;
   PetscFunctionReturn(0);

@@ -18,6 +18,7 @@
 #include "kernels/kernel_fixed.hpp"
 #include "physics/hydro_geometry.hpp"
 #include "physics/hydro_iact.hpp"
+#include "physics/lane_sums.hpp"
 #include "sphark/hydro.hpp"
 
 namespace sphark {
@@ -95,11 +96,13 @@ void Hydro::BalsaraT(const double *y) {
       const PetscInt *list = verlet_.begin(a);
       const size_t len = verlet_.end(a) - list;
       const double ih = inv_h_[a], ks = dwscale_[a];
-      double div = 0, c0 = 0, c1 = 0, c2 = 0;
       double *r = Room(w.list_r, len);
       ListDistancesT<D>(box_, xa, xw, list, len, r);
-#pragma omp simd reduction(+ : div, c0, c1, c2)
+      // Over the gather set (0 < r_ab, q < 1), in index order.
+      double div = 0, curl[3] = {0, 0, 0};
       for (size_t c = 0; c < len; ++c) {
+        const double q = r[c] * ih;
+        if (!(r[c] > 0 && q < 1.0)) continue;
         const PetscInt b = list[c];
         double dx[3] = {0, 0, 0}, dv[3] = {0, 0, 0};
         for (int k = 0; k < D; ++k) {
@@ -107,18 +110,16 @@ void Hydro::BalsaraT(const double *y) {
           dv[k] = va[k] - y[(size_t)b * bs + layout_.v + k];
         }
         double wk, df;
-        profile.Blend(r[c] * ih, &wk, &df);
-        // grad W = dx f / m_b with f = m_b dW/dr / r; zero beyond the support and at r = 0
-        // (where dx = 0; the floor keeps that lane from dividing by zero).
-        const double g = mass_[b] * ks * df / std::max(r[c], 1e-300);
+        profile(q, &wk, &df);
+        const double g = mass_[b] * ks * df / r[c];  // grad W = dx g / m_b
         div -= g * (dv[0] * dx[0] + dv[1] * dx[1] + dv[2] * dx[2]);
-        c0 -= g * (dv[1] * dx[2] - dv[2] * dx[1]);
-        c1 -= g * (dv[2] * dx[0] - dv[0] * dx[2]);
-        c2 -= g * (dv[0] * dx[1] - dv[1] * dx[0]);
+        curl[0] -= g * (dv[1] * dx[2] - dv[2] * dx[1]);
+        curl[1] -= g * (dv[2] * dx[0] - dv[0] * dx[2]);
+        curl[2] -= g * (dv[0] * dx[1] - dv[1] * dx[0]);
       }
       const double rho = aux_.rho[a];
       const double adiv = std::fabs(div) / rho;
-      const double acurl = std::sqrt(c0 * c0 + c1 * c1 + c2 * c2) / rho;
+      const double acurl = std::sqrt(curl[0] * curl[0] + curl[1] * curl[1] + curl[2] * curl[2]) / rho;
       balsara_[a] = adiv / (adiv + acurl + 1e-4 * aux_.sound_speed[a] * ih);
     }
   }
@@ -133,9 +134,11 @@ struct ForceFields {
   double alpha, beta, alpha_u;
 };
 
-// The sums of particle a over its pairs pb[0..m) at distances pr (all > 0): acceleration,
-// de/dt, drho/dt, and the largest signal velocity (at least 2 c_a). With or without the
-// conductivity, a compile-time choice (no dead arithmetic in the loop). One vectorised loop.
+// The sums of particle a over its pairs pb[0..m) at distances pr, m a whole number of lane blocks
+// (padded with pairs that add exact zeros): acceleration, de/dt, drho/dt, and the largest signal
+// velocity (at least 2 c_a). With or without the conductivity, a compile-time choice (no dead
+// arithmetic in the loop). Vectorised, in fixed lanes (src/physics/lane_sums.hpp): the pairs
+// are the same sequence whatever list they came from, and so are the sums.
 template <int D, class Profile, bool Conduction>
 void PairSums(const ForceFields &F, const MinimumImage &mi, const Profile &profile, PetscInt a,
               const PetscInt *__restrict pb, const double *__restrict pr, size_t m, double *acc,
@@ -160,9 +163,12 @@ void PairSums(const ForceFields &F, const MinimumImage &mi, const Profile &profi
   const double va0 = va[0], va1 = D > 1 ? va[1] : 0, va2 = D > 2 ? va[2] : 0;
   const double len0 = mi.len[0], len1 = mi.len[1], len2 = mi.len[2];
   const double half0 = mi.half[0], half1 = mi.half[1], half2 = mi.half[2];
-  double ax = 0, ay = 0, az = 0, dedt = 0, drhodt = 0, v_sig = 2 * c_a;
-#pragma omp simd reduction(+ : ax, ay, az, dedt, drhodt) reduction(max : v_sig)
-  for (size_t c = 0; c < m; ++c) {
+  double pax[kLanes] = {}, pay[kLanes] = {}, paz[kLanes] = {}, pde[kLanes] = {}, pdr[kLanes] = {};
+  double v_sig = 2 * c_a;
+  for (size_t blk = 0; blk < m; blk += kLanes) {
+#pragma omp simd reduction(max : v_sig)
+  for (int l = 0; l < kLanes; ++l) {
+    const size_t c = blk + l;
     const size_t b = (size_t)pb[c];
     // Minimum-image separation (MinimumImage::Delta) and the velocity difference along it.
     double dx0 = xa0 - xw[3 * b], dx1 = 0, dx2 = 0;
@@ -194,24 +200,25 @@ void PairSums(const ForceFields &F, const MinimumImage &mi, const Profile &profi
     const double pi = iact::ViscosityPi(alpha * 0.5 * (bal_a + bal[b]), v_sig_ab, w_ab, inv_rho_ab);
     // Pressure (Price 2012, eq. 35) and viscosity.
     const double coef = -m_b * (pfac_a * g_a + pfac[b] * g_b) - 0.5 * m_b * pi * (g_a + g_b);
-    ax += coef * dx0;
-    ay += coef * dx1;
-    az += coef * dx2;
+    pax[l] += coef * dx0;
+    pay[l] += coef * dx1;
+    paz[l] += coef * dx2;
     // Work of the pressure on a (eq. 38, gather half only) and of the viscosity.
     const double vgrad_a = vr * g_a;
     double de = pfac_a * m_b * vgrad_a + 0.25 * m_b * pi * vr * (g_a + g_b);
     // Conductivity (Price 2008) with the averaged kernel gradient.
     if constexpr (Conduction)
       de += 0.5 * m_b * (dw_a + dw_b) * iact::ConductivityFlux(alpha_u, p_a, p[b], e_a, e[b], inv_rho_ab);
-    dedt += de;
-    drhodt += m_b * vgrad_a;
+    pde[l] += de;
+    pdr[l] += m_b * vgrad_a;
     v_sig = std::max(v_sig, v_sig_ab);
   }
-  acc[0] = ax;
-  acc[1] = ay;
-  acc[2] = az;
-  *dedt_out = dedt;
-  *drho_out = drhodt;
+  }
+  acc[0] = LaneTotal(pax);
+  acc[1] = LaneTotal(pay);
+  acc[2] = LaneTotal(paz);
+  *dedt_out = LaneTotal(pde);
+  *drho_out = LaneTotal(pdr);
   *vsig_out = v_sig;
 }
 
@@ -242,10 +249,11 @@ void Hydro::ForcePassT(const double *y, double *f) {
       const PetscInt *list = verlet_.begin(a);
       const size_t len = verlet_.end(a) - list;
       double *r = Room(w.list_r, len);
-      PetscInt *pb = Room(w.pair_b, len);
-      double *pr = Room(w.pair_r, len);
+      PetscInt *pb = Room(w.pair_b, LanePadded(len));
+      double *pr = Room(w.pair_r, LanePadded(len));
       ListDistancesT<D>(box_, &xw[3 * (size_t)a], xw, list, len, r);
-      // The pairs: inside either support (q < 1: the kernel's own test), not a itself.
+      // The pairs, in the order of the list (by index): inside either support (q < 1, the
+      // kernel's own test), not a itself. The same sequence from any list that covers them.
       const double ih_a = inv_h[a];
       size_t m = 0;
       for (size_t c = 0; c < len; ++c) {
@@ -253,6 +261,12 @@ void Hydro::ForcePassT(const double *y, double *f) {
         pb[m] = b;
         pr[m] = r[c];
         m += (r[c] > 0) & ((r[c] * ih_a < 1.0) | (r[c] * inv_h[b] < 1.0));
+      }
+      // Padding to whole lane blocks: a with itself at a distance beyond the support, whose
+      // terms are all exact zeros.
+      for (const size_t pairs = m; m < LanePadded(pairs); ++m) {
+        pb[m] = a;
+        pr[m] = 1e300;
       }
       double acc[3], dedt, drhodt, v_sig;
       if (conduction)

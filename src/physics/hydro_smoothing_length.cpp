@@ -8,9 +8,10 @@
 // chunk's first particle starting from the distance to its k-th nearest neighbour and the
 // others from their predecessor's converged h.
 //
-// The sums run over the particle's Verlet list (distances computed once per call, then the
-// working set within about 1.06 h kept side by side), vectorised; terms beyond the support are
-// exact zeros. Where h outgrows the list, the candidates come from the kept tree.
+// The sums run over the particle's Verlet list, sorted by index (distances computed once per
+// call, then the working set within about 1.06 h kept side by side), the terms vectorised and
+// added in index order; terms beyond the support are exact zeros, so the sums do not depend on
+// which list covers the support. Where h outgrows the list, the candidates come from the kept tree, sorted.
 #include <omp.h>
 
 #include <algorithm>
@@ -21,6 +22,7 @@
 
 #include "kernels/kernel_fixed.hpp"
 #include "physics/hydro_geometry.hpp"
+#include "physics/lane_sums.hpp"
 #include "sphark/hydro.hpp"
 
 namespace sphark {
@@ -32,31 +34,40 @@ constexpr double kWorkRadius = 1.06;
 
 // The density sums sum_b m_b f(q) and sum_b m_b (d f + q f') at q = r inv_h (the iterations)
 // or q = r / h (Exact: the converged h), over n terms; in units of sigma/h^d and
-// -sigma/h^(d+1). Vectorised.
+// -sigma/h^(d+1). The terms are computed by a vectorised loop into tf, td (room for n rounded up
+// to whole lane blocks), then added in index order: terms beyond the support are exact zeros
+// wherever they stand, so the sums do not depend on which candidates beyond it were included.
 template <int D, class Profile, bool Exact>
 inline void DensitySums(const Profile &profile, const double *r, const double *m, size_t n,
-                        double h, double *sum_f, double *sum_dh) {
+                        double h, double *tf, double *td, double *sum_f, double *sum_dh) {
   const double inv_h = 1.0 / h;
+  for (size_t c = 0; c < n; c += kLanes) {
+#pragma omp simd
+    for (int l = 0; l < kLanes; ++l) {
+      const double q = Exact ? r[c + l] / h : r[c + l] * inv_h;
+      double f, df;
+      profile.Blend(q, &f, &df);
+      tf[c + l] = m[c + l] * f;
+      td[c + l] = m[c + l] * (D * f + q * df);
+    }
+  }
   double sf = 0, sd = 0;
-#pragma omp simd reduction(+ : sf, sd)
   for (size_t c = 0; c < n; ++c) {
-    const double q = Exact ? r[c] / h : r[c] * inv_h;
-    double f, df;
-    profile.Blend(q, &f, &df);
-    sf += m[c] * f;
-    sd += m[c] * (D * f + q * df);
+    sf += tf[c];
+    sd += td[c];
   }
   *sum_f = sf;
   *sum_dh = sd;
 }
 }  // namespace
 
-// The candidates of particle a within `radius` from the tree of the last build, with their
-// current distances (for an h that outgrew its list).
+// The candidates of particle a within `radius` from the tree of the last build, sorted by index,
+// with their current distances (for an h that outgrew its list).
 void Hydro::ListCandidates(PetscInt a, int thread, double radius) {
   ThreadWork &w = work_[thread];
   w.cand.clear();
   verlet_.ForEachNear(a, radius, d_max_, [&](PetscInt j) { w.cand.push_back(j); });
+  std::sort(w.cand.begin(), w.cand.end());
   w.cand_r.resize(w.cand.size());
   ListDistances(box_, &xw_[3 * (size_t)a], xw_.data(), w.cand.data(), w.cand.size(), w.cand_r.data());
 }
@@ -133,9 +144,8 @@ PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread, double h_gue
     const double *from_r = widened ? w.cand_r.data() : w.list_r.data();
     const PetscInt *from = widened ? w.cand.data() : list;
     const size_t nfrom = widened ? w.cand.size() : len;
-    if (w.work_r.size() < nfrom) {  // grown, never shrunk: no clearing per call
-      w.work_r.resize(nfrom);
-      w.work_m.resize(nfrom);
+    if (w.work_r.size() < LanePadded(nfrom)) {  // grown, never shrunk: no clearing per call
+      for (auto *v : {&w.work_r, &w.work_m, &w.term_f, &w.term_d}) v->resize(LanePadded(nfrom));
     }
     double *wr = w.work_r.data(), *wm = w.work_m.data();
     size_t m = 0;
@@ -145,6 +155,11 @@ PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread, double h_gue
       m += from_r[c] < radius;
     }
     work_n = m;
+    // The vectorised loop runs over whole lane blocks: far away and massless, exact zero terms.
+    for (size_t c = m; c < LanePadded(m); ++c) {
+      wr[c] = 1e300;
+      wm[c] = 0.0;
+    }
   };
   // Makes the working set cover the support of h (q = r (1/h) < 1 implies r < h (1 + 1e-12)).
   auto cover_support = [&]() {
@@ -160,7 +175,8 @@ PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread, double h_gue
   for (PetscInt it = 0; it < opts_.h_max_iter && !converged; ++it) {
     cover_support();
     double sum_f, sum_dh;
-    DensitySums<D, Profile, false>(profile, w.work_r.data(), w.work_m.data(), work_n, h, &sum_f, &sum_dh);
+    DensitySums<D, Profile, false>(profile, w.work_r.data(), w.work_m.data(), work_n, h,
+                                   w.term_f.data(), w.term_d.data(), &sum_f, &sum_dh);
     const double inv_h = 1.0 / h;
     const double ihd = pow_d(inv_h);
     const double rho = sigma * ihd * sum_f, drho = -sigma * ihd * inv_h * sum_dh;
@@ -215,7 +231,8 @@ PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread, double h_gue
   // rho and Omega at the converged h (exact q = r / h).
   cover_support();
   double sum_f, sum_dh;
-  DensitySums<D, Profile, true>(profile, w.work_r.data(), w.work_m.data(), work_n, h, &sum_f, &sum_dh);
+  DensitySums<D, Profile, true>(profile, w.work_r.data(), w.work_m.data(), work_n, h,
+                                w.term_f.data(), w.term_d.data(), &sum_f, &sum_dh);
   const double ihd = pow_d(1.0 / h);
   const double rho = sigma * ihd * sum_f, drho = -sigma * ihd / h * sum_dh;
   aux_.h[a] = h;
@@ -227,8 +244,8 @@ PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread, double h_gue
 
 // Particles sorted along a Morton (Z-order) curve of their wrapped positions, ties by index:
 // a strict total order, so the sorted order does not depend on where the sort starts. It starts
-// from the last order: insertion sort, O(N) for a nearly sorted sequence, falling back to
-// std::sort if that takes too many moves. (Only for calls without guesses from a previous one.)
+// from the last order (particles move little between calls): insertion sort, O(N) for a nearly
+// sorted sequence, falling back to std::sort if that takes too many moves.
 void Hydro::SpaceFillingOrder() {
   const int d = box_.dim;
   const bool par = n_ >= 4096;
