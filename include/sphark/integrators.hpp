@@ -77,4 +77,22 @@ PetscErrorCode SetIMEX(TS ts, PetscBool imex);
 // TSSetFromOptions). A no-op for other types.
 PetscErrorCode SetImplicitLinear(TS ts, PetscBool linear);
 
+// Errors, saying why and what to use instead, for the TS types that cannot integrate sphark's
+// first-order system y' = F(t, y) without a Jacobian matrix (alpha2, discgrad, mimex, mprk, irk,
+// rosw, eimex); glee runs at fixed CFL-limited steps (adaptor none). Call after TSSetFromOptions.
+PetscErrorCode CheckTSTypeSupported(TS ts);
+
+// For the TS types that solve implicit stages with SNES (beuler, cn, theta, alpha, bdf, glle,
+// pseudo): a Jacobian-free Newton-Krylov solve (-snes_mf) unless the user chose the SNES's
+// Jacobian or type; arkimex keeps the IMEX split's own Jacobian. Call after TSSetFromOptions.
+PetscErrorCode DefaultMatrixFreeNewton(TS ts);
+
+// Whether ts solves its stages for the whole of F with SNES (the types DefaultMatrixFreeNewton
+// acts on: implicit, not arkimex). Known after TSSetFromOptions.
+PetscErrorCode UsesNewton(TS ts, PetscBool *uses);
+
+// Errors on viewer options that would silently write nothing for a state without a mesh
+// (-ts_monitor_solution_vtk), pointing to the XDMF files instead.
+PetscErrorCode CheckUnsupportedViewers();
+
 }  // namespace sphark

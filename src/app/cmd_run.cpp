@@ -20,6 +20,8 @@
 #include "sphark/hydro_snapshot.hpp"
 #include "sphark/implicit_physics.hpp"
 #include "sphark/integrators.hpp"
+#include "sphark/neighbour_jacobian.hpp"
+#include "sphark/progress.hpp"
 #include "sphark/scene.hpp"
 
 namespace sphark {
@@ -34,7 +36,9 @@ struct RunOptions {
   double atol[4] = {0, 0, 0, 0};                 // -sph_atol_r, _v, _rho, _e
   PetscBool atol_set[4] = {PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE};  // else -ts_atol
   double progress_s = 5;                         // -sph_progress: seconds between lines
+  PetscInt implicit_jacobian = 0;                // -sph_implicit_jacobian mf|coloring
 };
+const char *const kJacobianNames[] = {"mf", "coloring"};
 
 // Everything the TS callbacks need.
 struct RunContext {
@@ -42,6 +46,7 @@ struct RunContext {
   ImplicitPhysics implicit;  // conduction, viscosity, cooling (when on)
   bool split = false;        // IMEX: the RHS function is F_E, the IFunction y' - F_I
   std::vector<double> geometry_positions;  // positions the implicit geometry was taken at
+  NeighbourJacobian coloured_jacobian;     // -sph_implicit_jacobian coloring
   Mat jacobian = nullptr;    // shell: shift I - dF_I/dY at jac_state
   Vec jac_state = nullptr;
   PetscReal jac_shift = 0;
@@ -55,6 +60,7 @@ struct RunContext {
   PetscInt momentum_step = -1;
   PetscLogDouble start = 0, last_progress = 0;
   double progress_s = 5;
+  double t_begin = 0, t_end = 0;           // the run's simulated time span (for the progress)
 };
 
 // Whether the positions in y are those the implicit physics' geometry was taken at.
@@ -310,13 +316,13 @@ PetscErrorCode ProgressMonitor(TS ts, PetscInt step, PetscReal t, Vec, void *ctx
   PetscLogDouble now;
   PetscCall(PetscTime(&now));
   if (c->progress_s > 0 && now - c->last_progress >= c->progress_s) {
-    PetscReal dt, tmax;
+    PetscReal dt;
     PetscCall(TSGetTimeStep(ts, &dt));
-    PetscCall(TSGetMaxTime(ts, &tmax));
     PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                           "  ... t = %.6g, step %" PetscInt_FMT ", next dt %.3g, %" PetscInt_FMT
-                          " F evaluations, %.1f s\n",
-                          (double)t, step, (double)dt, c->hydro.rhs_calls(), now - c->start));
+                          " F evaluations, %.1f s: %s\n",
+                          (double)t, step, (double)dt, c->hydro.rhs_calls(), now - c->start,
+                          ProgressText(c->t_begin, t, c->t_end, now - c->start).c_str()));
     c->last_progress = now;
   }
   PetscFunctionReturn(0);
@@ -335,6 +341,7 @@ PetscErrorCode ReadRunOptions(RunOptions *o) {
   PetscCall(PetscOptionsReal("-sph_atol_rho", "Absolute tolerance of densities, continuity equation (default -ts_atol)", "", o->atol[2], &o->atol[2], &o->atol_set[2]));
   PetscCall(PetscOptionsReal("-sph_atol_e", "Absolute tolerance of internal energies (default -ts_atol)", "", o->atol[3], &o->atol[3], &o->atol_set[3]));
   PetscCall(PetscOptionsReal("-sph_progress", "Seconds of wall time between progress lines (0: none)", "", o->progress_s, &o->progress_s, nullptr));
+  PetscCall(PetscOptionsEList("-sph_implicit_jacobian", "Jacobian of the implicit TS types (beuler, bdf, ...): mf (matrix-free Newton-Krylov) or coloring (assembled from the neighbour lists, coloured finite differences)", "", kJacobianNames, 2, kJacobianNames[o->implicit_jacobian], &o->implicit_jacobian, nullptr));
   PetscOptionsEnd();
   PetscCheck(o->snapshot_dt >= 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
              "-snapshot_dt %g must not be negative", o->snapshot_dt);
@@ -615,7 +622,9 @@ PetscErrorCode RunHydro() {
   PetscCall(SetSplits(c, Y));
   PetscCall(SetStepLimit(c.ts, CflLimit, &c));
   PetscCall(TSMonitorSet(c.ts, ProgressMonitor, &c, nullptr));
+  PetscCall(CheckUnsupportedViewers());
   PetscCall(TSSetFromOptions(c.ts));
+  PetscCall(CheckTSTypeSupported(c.ts));
   PetscCall(DefaultToLeapfrog(c.ts));
   {  // PETSc 3.18's basicsymplectic hands its increment, not the state, to the domain check
     PetscBool leapfrog;
@@ -623,6 +632,12 @@ PetscErrorCode RunHydro() {
     if (!leapfrog) PetscCall(TSSetFunctionDomainError(c.ts, StateInDomain));
   }
   PetscCall(SetImplicitPart(c, Y));
+  {
+    PetscBool newton;
+    PetscCall(UsesNewton(c.ts, &newton));
+    if (newton && ro.implicit_jacobian == 1) PetscCall(c.coloured_jacobian.Attach(c.ts, &c.hydro));
+    else PetscCall(DefaultMatrixFreeNewton(c.ts));
+  }
   PetscCall(SetFieldTolerances(c, ro, Y));
   PetscCall(TSSetSolution(c.ts, Y));
   PetscCall(TSSetUp(c.ts));
@@ -668,6 +683,8 @@ PetscErrorCode RunHydro() {
   // Solve from snapshot time to snapshot time.
   PetscCall(PetscTime(&c.start));
   c.last_progress = c.start;
+  c.t_begin = t0;
+  c.t_end = tmax;
   double e0 = 0, e1 = 0;
   int index = 0;
   PetscCall(Report(c, Y, t0, index++, ro, params, info, &e0));
@@ -681,6 +698,19 @@ PetscErrorCode RunHydro() {
     PetscCall(TSGetSolveTime(c.ts, &tr));
     TSConvergedReason reason;
     PetscCall(TSGetConvergedReason(c.ts, &reason));
+    if (reason == TS_CONVERGED_ITS && tr < next * (1 - 1e-12)) {  // -ts_max_steps: a normal stop
+      PetscInt steps, max_steps;
+      PetscCall(TSGetStepNumber(c.ts, &steps));
+      PetscCall(TSGetMaxSteps(c.ts, &max_steps));
+      const bool written = tr <= t;  // the limit was reached exactly at the last snapshot
+      PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                            "Stopped at step %" PetscInt_FMT " (-ts_max_steps %" PetscInt_FMT
+                            "), t = %.10g of %g%s\n",
+                            steps, max_steps, (double)tr, (double)tmax,
+                            written ? " (at the last snapshot)" : ": writing the last snapshot"));
+      if (!written) PetscCall(Report(c, Y, tr, index++, ro, params, info, &e1));
+      break;
+    }
     PetscCheck(reason >= 0, PETSC_COMM_WORLD, PETSC_ERR_NOT_CONVERGED,
                "The integration stopped at t = %g: %s", (double)tr, TSConvergedReasons[reason]);
     PetscCheck(tr >= next * (1 - 1e-12), PETSC_COMM_WORLD, PETSC_ERR_NOT_CONVERGED,
@@ -690,6 +720,7 @@ PetscErrorCode RunHydro() {
     PetscCall(Report(c, Y, t, index++, ro, params, info, &e1));
     PetscCall(TSSetMaxTime(c.ts, tmax));
   }
+  PetscCall(VecViewFromOptions(Y, nullptr, "-vec_view"));  // the final state, as PETSc users expect
   PetscLogDouble end;
   PetscCall(PetscTime(&end));
   IntegratorStats st;
@@ -699,6 +730,12 @@ PetscErrorCode RunHydro() {
                         " F evaluations, relative energy change %.3e, wall time %.3f s\n",
                         st.steps, st.rejected, c.hydro.rhs_calls(), (e1 - e0) / std::fabs(e0),
                         end - c.start));
+  if (c.coloured_jacobian.evaluations() > 0)
+    PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                          "Coloured Jacobian: %" PetscInt_FMT " evaluations, %" PetscInt_FMT
+                          " colours (the last pattern), %" PetscInt_FMT " pattern rebuilds\n",
+                          c.coloured_jacobian.evaluations(), c.coloured_jacobian.colours(),
+                          c.coloured_jacobian.rebuilds()));
   if (c.split)
     PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                           "IMEX: %" PetscInt_FMT " F_I evaluations, %" PetscInt_FMT

@@ -150,6 +150,29 @@ PetscErrorCode EndStep(TS ts, SundialsBase *b) {
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode MonitorStep(TS ts, const char *integrator, PetscReal t_start, PetscReal h_taken,
+                           PetscReal h_next, long rejected, int order) {
+  PetscFunctionBegin;
+  if (!ts->adapt || !ts->adapt->monitor) PetscFunctionReturn(0);
+  PetscViewer v = ts->adapt->monitor;
+  PetscCall(PetscViewerASCIIAddTab(v, ((PetscObject)ts)->tablevel));
+  if (order > 0)
+    PetscCall(PetscViewerASCIIPrintf(v,
+                                     "    TSAdapt %s %s %3" PetscInt_FMT " accepted t=%-11g+%10.3e "
+                                     "dt=%-10.3e order %d, %ld trial steps rejected\n",
+                                     integrator, ((PetscObject)ts)->type_name, ts->steps,
+                                     (double)t_start, (double)h_taken, (double)h_next, order,
+                                     rejected));
+  else
+    PetscCall(PetscViewerASCIIPrintf(v,
+                                     "    TSAdapt %s %s %3" PetscInt_FMT " accepted t=%-11g+%10.3e "
+                                     "dt=%-10.3e %ld trial steps rejected\n",
+                                     integrator, ((PetscObject)ts)->type_name, ts->steps,
+                                     (double)t_start, (double)h_taken, (double)h_next, rejected));
+  PetscCall(PetscViewerASCIISubtractTab(v, ((PetscObject)ts)->tablevel));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode FailureCode(const SundialsBase *b, int flag) {
   if (b->callback_error) return b->callback_error;
   // TOO_MUCH_WORK, TOO_MUCH_ACC, ERR_FAILURE, CONV_FAILURE (-1 .. -4, same in ARKODE and CVODE)

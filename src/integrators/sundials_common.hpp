@@ -107,6 +107,13 @@ PetscErrorCode BeginStep(TS ts, SundialsBase *b, PetscBool *changed);
 // At the end of a successful step: keeps the state to compare with at the next BeginStep.
 PetscErrorCode EndStep(TS ts, SundialsBase *b);
 
+// -ts_adapt_monitor for the SUNDIALS types (TSAdapt is "none": SUNDIALS controls the step): one
+// line per step in TSAdapt's format, with the step taken, the next step SUNDIALS chose, the
+// trial steps it rejected within this step (error test or nonlinear solve) and, for CVODE, the
+// order. A no-op without the option.
+PetscErrorCode MonitorStep(TS ts, const char *integrator, PetscReal t_start, PetscReal h_taken,
+                           PetscReal h_next, long rejected, int order);
+
 // PETSc error code for a failed SUNDIALS step: the callback's own code if a callback failed,
 // PETSC_ERR_NOT_CONVERGED for error-test/convergence failures and too much work, else _LIB.
 PetscErrorCode FailureCode(const SundialsBase *b, int flag);

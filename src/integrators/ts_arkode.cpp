@@ -321,6 +321,12 @@ PetscErrorCode TSStep_ARKode(TS ts) {
   if (tstop < PETSC_INFINITY) SPHARK_SUNCHECK(ts, call.SetStopTime(ark->mem, tstop));
 
   // One internal step (tout only gives the direction in ARK_ONE_STEP mode).
+  const PetscReal t_start = ts->ptime;
+  long netf_before = 0, ncfn_before = 0;
+  if (ts->adapt && ts->adapt->monitor) {
+    SPHARK_SUNCHECK(ts, call.GetNumErrTestFails(ark->mem, &netf_before));
+    if (ark->imex) SPHARK_SUNCHECK(ts, ARKStepGetNumNonlinSolvConvFails(ark->mem, &ncfn_before));
+  }
   ark->callback_error = 0;
   ark->last_message[0] = '\0';
   const realtype tout = (tstop < PETSC_INFINITY) ? tstop : ts->max_time;
@@ -342,6 +348,13 @@ PetscErrorCode TSStep_ARKode(TS ts) {
             ark->callback_error ? " (a PETSc callback failed, see above)" : "", hint);
   }
   SPHARK_SUNCHECK(ts, call.GetCurrentStep(ark->mem, &hnext));
+  if (ts->adapt && ts->adapt->monitor) {
+    long netf = 0, ncfn = 0;
+    SPHARK_SUNCHECK(ts, call.GetNumErrTestFails(ark->mem, &netf));
+    if (ark->imex) SPHARK_SUNCHECK(ts, ARKStepGetNumNonlinSolvConvFails(ark->mem, &ncfn));
+    PetscCall(MonitorStep(ts, "arkode", t_start, tret - t_start, hnext,
+                          netf - netf_before + ncfn - ncfn_before, 0));
+  }
   ts->ptime = tret;
   ts->time_step = hnext;  // the next step, as TSRK reports it
   PetscCall(EndStep(ts, ark));

@@ -115,6 +115,12 @@ PetscErrorCode TSStep_CVode(TS ts) {
   if (tstop < PETSC_INFINITY) SPHARK_SUNCHECK(ts, CVodeSetStopTime(cv->mem, tstop));
 
   // One internal step (tout only gives the direction in CV_ONE_STEP mode).
+  const PetscReal t_start = ts->ptime;
+  long netf_before = 0, ncfn_before = 0;
+  if (ts->adapt && ts->adapt->monitor) {
+    SPHARK_SUNCHECK(ts, CVodeGetNumErrTestFails(cv->mem, &netf_before));
+    SPHARK_SUNCHECK(ts, CVodeGetNumNonlinSolvConvFails(cv->mem, &ncfn_before));
+  }
   cv->callback_error = 0;
   cv->last_message[0] = '\0';
   const realtype tout = (tstop < PETSC_INFINITY) ? tstop : ts->max_time;
@@ -130,6 +136,15 @@ PetscErrorCode TSStep_CVode(TS ts) {
             cv->last_message, cv->callback_error ? " (a PETSc callback failed, see above)" : "");
   }
   SPHARK_SUNCHECK(ts, CVodeGetCurrentStep(cv->mem, &hnext));
+  if (ts->adapt && ts->adapt->monitor) {
+    long netf = 0, ncfn = 0;
+    int q = 0;
+    SPHARK_SUNCHECK(ts, CVodeGetNumErrTestFails(cv->mem, &netf));
+    SPHARK_SUNCHECK(ts, CVodeGetNumNonlinSolvConvFails(cv->mem, &ncfn));
+    SPHARK_SUNCHECK(ts, CVodeGetLastOrder(cv->mem, &q));
+    PetscCall(MonitorStep(ts, "cvode", t_start, tret - t_start, hnext,
+                          netf - netf_before + ncfn - ncfn_before, q));
+  }
   ts->ptime = tret;
   ts->time_step = hnext;  // the next step, as TSRK reports it
   PetscCall(EndStep(ts, cv));

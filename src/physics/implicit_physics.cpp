@@ -14,6 +14,25 @@ namespace sphark {
 namespace {
 constexpr PetscInt kMinParallel = 4096;  // below this, one thread (see hydro.cpp)
 constexpr double kEps2 = 1e-4;           // eps^2 of the pair factor's regularisation
+
+// PETSc log events with their floating-point operations (-log_view: time and flop rate).
+// Counted per pair (index entry) of the loops below, d the dimension:
+//   Freeze  distance 3d + 1 (sqrt), two kernel gradients 2 x 12, F_ab 8, C_ab 3, moment 4,
+//           conduction 2, viscosity 4; the correction 4 per pair
+//   Rhs     conduction 3; viscosity 5d (+ 3 for the heating); cooling 4 per particle
+//   J v     conduction 3; viscosity 6d (+ 2 for the heating); cooling 2 per particle
+PetscLogEvent ev_freeze, ev_rhs, ev_jv;
+void RegisterLogEvents() {
+  static bool done = false;
+  if (done) return;
+  PetscClassId id;
+  if (PetscClassIdRegister("SPHImplicit", &id)) return;
+  if (PetscLogEventRegister("SPHImplicitFreeze", id, &ev_freeze) ||
+      PetscLogEventRegister("SPHImplicitRhs", id, &ev_rhs) ||
+      PetscLogEventRegister("SPHImplicitJv", id, &ev_jv))
+    return;
+  done = true;
+}
 }  // namespace
 
 double CoolingExact(double e0, double t, double rho, const HydroOptions &o) {
@@ -44,6 +63,7 @@ PetscErrorCode ImplicitPhysics::Setup(const HydroOptions &opts, const StateLayou
              "(use -sph_eos ideal)");
   frozen_geometry_ = -1;
   rhs_calls_ = 0;
+  RegisterLogEvents();
   rho_.assign(n, 0.0);
   h_.assign(n, 0.0);
   moment_.assign(n, 1.0);
@@ -71,6 +91,7 @@ PetscErrorCode ImplicitPhysics::Freeze(const Hydro &hydro) {
     frozen_geometry_ = hydro.geometry_count();
     PetscFunctionReturn(0);
   }
+  PetscCall(PetscLogEventBegin(ev_freeze, 0, 0, 0, 0));
   const NeighbourList &gather = hydro.gather(), &scatter = hydro.scatter();
   const std::vector<double> &x = hydro.wrapped_positions();
   const Box &box = hydro.box();
@@ -146,6 +167,13 @@ PetscErrorCode ImplicitPhysics::Freeze(const Hydro &hydro) {
     }
   }
   frozen_geometry_ = hydro.geometry_count();
+  {
+    const double d1 = box.dim;
+    const double per_pair = 3 * d1 + 1 + 24 + 8 + 3 + 4 + (conduction_ ? 2 : 0) +
+                            (viscosity_ ? 4 : 0) + (opts_.diffusion_correction ? 4 : 0);
+    PetscCall(PetscLogFlops(per_pair * (double)npairs));
+  }
+  PetscCall(PetscLogEventEnd(ev_freeze, 0, 0, 0, 0));
   PetscFunctionReturn(0);
 }
 
@@ -165,6 +193,7 @@ void ImplicitPhysics::Rhs(const double *y, double *f, bool add) const {
   if (!add) std::fill(f, f + (size_t)n_ * layout_.bs, 0.0);
   if (!active()) return;
   ++rhs_calls_;
+  (void)PetscLogEventBegin(ev_rhs, 0, 0, 0, 0);
   const int d = layout_.dim, bs = layout_.bs, iv = layout_.v, ie = layout_.e;
   const bool energy = layout_.HasEnergy();
 #pragma omp parallel for schedule(dynamic, 64) if (n_ >= kMinParallel)
@@ -192,11 +221,15 @@ void ImplicitPhysics::Rhs(const double *y, double *f, bool add) const {
     for (int k = 0; k < d; ++k) fa[iv + k] += dv[k];
     if (energy) fa[ie] += de;
   }
+  const double per_pair = (conduction_ ? 3 : 0) + (viscosity_ ? 5 * d + (energy ? 3 : 0) : 0);
+  (void)PetscLogFlops(per_pair * (double)offset_[n_] + (cooling_ ? 4.0 * n_ : 0.0));
+  (void)PetscLogEventEnd(ev_rhs, 0, 0, 0, 0);
 }
 
 void ImplicitPhysics::JacobianTimes(const double *y, const double *x, double *out) const {
   std::fill(out, out + (size_t)n_ * layout_.bs, 0.0);
   if (!active()) return;
+  (void)PetscLogEventBegin(ev_jv, 0, 0, 0, 0);
   const int d = layout_.dim, bs = layout_.bs, iv = layout_.v, ie = layout_.e;
   const bool energy = layout_.HasEnergy();
 #pragma omp parallel for schedule(dynamic, 64) if (n_ >= kMinParallel)
@@ -226,6 +259,9 @@ void ImplicitPhysics::JacobianTimes(const double *y, const double *x, double *ou
     for (int k = 0; k < d; ++k) oa[iv + k] = jv[k];
     if (energy) oa[ie] = je;
   }
+  const double per_pair = (conduction_ ? 3 : 0) + (viscosity_ ? 6 * d + (energy ? 2 : 0) : 0);
+  (void)PetscLogFlops(per_pair * (double)offset_[n_] + (cooling_ ? 2.0 * n_ : 0.0));
+  (void)PetscLogEventEnd(ev_jv, 0, 0, 0, 0);
 }
 
 void ImplicitPhysics::Diagonal(const double *y, double *diag) const {
