@@ -47,3 +47,9 @@ if(TEST script_formats)
   set_tests_properties(script_formats PROPERTIES ENVIRONMENT
                        "OMP_NUM_THREADS=1;SPHARK_XDMF_CHECK=${SPHARK_XDMF_CHECK}")
 endif()
+
+# The reference data shipped in tests/data/ is what its generator writes (independent 50-digit
+# exact Riemann solver, mpmath).
+add_test(NAME sod_reference_data
+         COMMAND ${SPHARK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/data/make_sod_reference.py --check
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data/sod_exact_t0.2.csv)
