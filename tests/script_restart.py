@@ -157,13 +157,15 @@ with tempfile.TemporaryDirectory() as tmp:
     check(rc == 0, f"-snapshot_overwrite replaces them (rc={rc})")
 
     # -restart of a file that is not a sphark run snapshot, or with other settings.
-    rc, log = run(command("sod1d", c, "-restart", os.path.join(c, "sod1d_0001.hdf5"), "-sph_kernel", "wendland2"))
+    rc, log = run(command("sod1d", c, "-restart", os.path.join(c, "sod1d_0000.hdf5"), "-sph_kernel", "wendland2"))
     check(rc != 0 and "other settings" in log and "sph_kernel" in log,
           f"-restart with another kernel is refused, naming it (rc={rc}): {log.strip()[-160:]}")
-    rc, log = run(command("sod1d", c, "-restart", os.path.join(c, "sod1d_0001.hdf5"), "-ts_type", "rk"))
+    rc, log = run(command("sod1d", c, "-restart", os.path.join(c, "sod1d_0000.hdf5"), "-ts_type", "rk"))
     check(rc != 0 and "ts_type" in log, f"-restart with another -ts_type is refused (rc={rc})")
-    rc, log = run(command("sod1d", c, "-restart", os.path.join(c, "sod1d_0001.hdf5"), "-snapshot_dt", "0.01"))
+    rc, log = run(command("sod1d", c, "-restart", os.path.join(c, "sod1d_0000.hdf5"), "-snapshot_dt", "0.01"))
     check(rc != 0 and "-snapshot_dt" in log, f"-restart with another -snapshot_dt is refused (rc={rc})")
+    rc, log = run(command("sod1d", c, "-restart", os.path.join(c, "sod1d_0001.hdf5")))
+    check(rc != 0 and "nothing to resume" in log, f"-restart of a finished run says there is nothing to resume (rc={rc})")
     d = os.path.join(tmp, "dens.hdf5")
     subprocess.run([EXE, "density", "-ic", "lattice", "-ic_n", "64", "-ic_dim", "1", "-o", d], capture_output=True)
     rc, log = run(command("sod1d", os.path.join(tmp, "x"), "-restart", d))

@@ -25,7 +25,7 @@ PetscErrorCode HydroSnapshotWrite(const std::string &path, const HydroSnapshotVi
 SnapshotInfo HydroSnapshotInfo(const HydroOptions &opts, double eta, const UnitSystem &units,
                                const std::string &run_name);
 
-// Reads positions, masses, velocities (zero if absent), internal energies (required for an
+// Reads positions, masses, velocities (required), internal energies (required for an
 // ideal gas; finite and non-negative) and, for the continuity equation, densities.
 PetscErrorCode HydroInitialStateRead(const std::string &path, const HydroOptions &opts,
                                      HydroInitialState *state);

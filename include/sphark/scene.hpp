@@ -44,6 +44,9 @@ class Scene {
     (void)opts;
     return 0;
   }
+  // About how many particles Initialise will make with the options read (0: unknown), so that
+  // the memory a run needs is checked before anything is allocated.
+  virtual double ExpectedParticles() const { return 0; }
   // The time the scene runs to unless -ts_max_time says otherwise.
   virtual double EndTime() const = 0;
   // Builds the initial state for the given physics.

@@ -1,7 +1,10 @@
 // Command-line plumbing (see cli.hpp).
 #include "app/cli.hpp"
 
+#include <cctype>
+#include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -65,6 +68,36 @@ PetscErrorCode CheckUnusedOptions() {
              "Unknown option(s) %s: not used by this command (misspelled?). Run with -help to "
              "list the options.",
              unused.c_str());
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CheckIntegerOptions() {
+  PetscFunctionBeginUser;
+  char *all = nullptr;
+  PetscCall(PetscOptionsGetAll(nullptr, &all));
+  std::string name;
+  for (char *tok = std::strtok(all, " "); tok; tok = std::strtok(nullptr, " ")) {
+    const bool is_name = tok[0] == '-' && (std::isalpha((unsigned char)tok[1]) || tok[1] == '_');
+    if (is_name) {
+      name = tok;
+      continue;
+    }
+    // An integer literal (optional sign, digits only) beyond PetscInt wraps when PETSc reads it.
+    const char *d = tok + (tok[0] == '-' || tok[0] == '+');
+    if (!*d || std::strspn(d, "0123456789") != std::strlen(d)) continue;
+    errno = 0;
+    const long long v = std::strtoll(tok, nullptr, 10);
+    const bool out = errno == ERANGE || v > PETSC_MAX_INT || v < PETSC_MIN_INT;
+    if (out) {
+      const std::string value = tok;
+      PetscCall(PetscFree(all));
+      SETERRQ(PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
+              "%s %s is out of range: counts are limited to %d in this build (32-bit PetscInt); "
+              "if the option takes a real number, write it as %.6e",
+              name.c_str(), value.c_str(), (int)PETSC_MAX_INT, (double)v);
+    }
+  }
+  PetscCall(PetscFree(all));
   PetscFunctionReturn(0);
 }
 

@@ -16,6 +16,10 @@ PetscErrorCode InstallErrorHandler();
 // as -density_kn would otherwise be silently ignored. Call once all options have been read.
 PetscErrorCode CheckUnusedOptions();
 
+// Errors if an option's value is an integer outside this build's PetscInt range (32 bits: PETSc
+// would wrap -ic_n 4294967306 to 10). Call before the options are read.
+PetscErrorCode CheckIntegerOptions();
+
 // True when -help (or -h) was given.
 bool HelpRequested();
 

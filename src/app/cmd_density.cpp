@@ -5,6 +5,9 @@
 #include <petsctime.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <new>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -13,7 +16,9 @@
 #include "app/commands.hpp"
 #include "sphark/density_knn.hpp"
 #include "sphark/initial_conditions.hpp"
+#include "sphark/checkpoint.hpp"
 #include "sphark/kernel.hpp"
+#include "sphark/particle_checks.hpp"
 #include "sphark/snapshot.hpp"
 
 namespace sphark {
@@ -113,9 +118,23 @@ double Quantile(std::vector<double> v, double q) {
 
 }  // namespace
 
+PetscErrorCode RunDensityChecked();
+
+// Out of memory is an error message, not an abort.
 PetscErrorCode RunDensity() {
+  try {
+    return RunDensityChecked();
+  } catch (const std::bad_alloc &) {
+    std::fprintf(stderr, "sphark: error: out of memory: the particle set does not fit in this "
+                         "machine's memory; use fewer particles (-ic_n)\n");
+    return PETSC_ERR_MEM;
+  }
+}
+
+PetscErrorCode RunDensityChecked() {
   PetscFunctionBeginUser;
   DensityOptions o;
+  PetscCall(cli::CheckIntegerOptions());
   PetscCall(ReadOptions(&o));
   SnapshotInfo info;
   PetscCall(UnitSystemFromOptions(&info.units));
@@ -127,9 +146,17 @@ PetscErrorCode RunDensity() {
   PetscCheck(size == 1, PETSC_COMM_WORLD, PETSC_ERR_SUP,
              "sphark density runs on one MPI rank (threads: OMP_NUM_THREADS); got %d ranks", size);
   PetscCall(CheckWritable(o.output));
+  PetscCheck(o.input[0] || o.n >= 1, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-ic_n must be positive");
+  if (!o.input[0])  // positions, masses, IDs, h, the k-NN lists and one density per kernel
+    PetscCall(CheckMemory((double)o.n * (56 + 24.0 * o.knn + 8.0 * o.kernels.size()), o.n, "-ic_n"));
+  {
+    const std::string folder = std::filesystem::path(o.output).parent_path().string();
+    PetscCall(RemoveStaleTemporaries(folder.empty() ? "." : folder));
+  }
 
   ParticleSet parts;
   PetscCall(LoadParticles(o, &parts));
+  PetscCall(CheckParticleSet(parts, o.knn, o.input[0] ? o.input : "the generated set"));
   std::vector<Kernel> kernels(o.kernels.size());
   for (size_t s = 0; s < kernels.size(); ++s)
     PetscCall(Kernel::Create(o.kernels[s].c_str(), parts.box.dim, &kernels[s]));

@@ -23,6 +23,7 @@
 #include "sphark/hydro_snapshot.hpp"
 #include "sphark/implicit_physics.hpp"
 #include "sphark/integrators.hpp"
+#include "sphark/particle_checks.hpp"
 #include "sphark/scene.hpp"
 
 namespace sphark {
@@ -642,11 +643,36 @@ PetscErrorCode ReportImplicitPhysics(RunContext &c, const HydroOptions &ho, Vec 
 
 }  // namespace
 
+// About what a run allocates per particle: the state and ~12 integrator vectors of it, the
+// hydro's ~40 per-particle values, and the Verlet lists (gather + scatter, index and distance,
+// radius (1 + skin) h; the kernel's neighbour number in dim dimensions).
+double RunBytesPerParticle(const HydroOptions &ho, int dim) {
+  Kernel kernel;
+  const double eta = ho.eta > 0 ? ho.eta : Kernel::Create(ho.kernel, dim, &kernel) ? 2.3 : DefaultEta(kernel);
+  const double ngb = dim == 1 ? 2 * eta : dim == 2 ? M_PI * eta * eta : 4.0 / 3 * M_PI * eta * eta * eta;
+  const int bs = 2 * dim + 2;
+  return 13 * 8.0 * bs + 40 * 8.0 + 2 * 12.0 * ngb * std::pow(1 + ho.neighbour_skin, dim);
+}
+
+PetscErrorCode RunHydroChecked();
+
+// Out of memory is an error message, not an abort.
 PetscErrorCode RunHydro() {
+  try {
+    return RunHydroChecked();
+  } catch (const std::bad_alloc &) {
+    std::fprintf(stderr, "sphark: error: out of memory: the run does not fit in this machine's "
+                         "memory; use fewer particles (-scene_n, -scene_nl)\n");
+    return PETSC_ERR_MEM;
+  }
+}
+
+PetscErrorCode RunHydroChecked() {
   PetscFunctionBeginUser;
   RunOptions ro;
   HydroOptions ho;
   RunContext c;
+  PetscCall(cli::CheckIntegerOptions());
   PetscCall(ReadRunOptions(&ro));
   PetscCall(HydroOptionsFromCommandLine(&ho));
   UnitSystem units;
@@ -666,6 +692,8 @@ PetscErrorCode RunHydro() {
     PetscCall(SceneCreate(ro.scene, &c.scene));
     PetscCall(c.scene->SetFromOptions());
     PetscCall(c.scene->SetPhysics(ho));
+    if (!input[0] && c.scene->ExpectedParticles() > 0)  // before the scene allocates anything
+      PetscCall(CheckMemory(c.scene->ExpectedParticles() * RunBytesPerParticle(ho, 1), (PetscInt64)c.scene->ExpectedParticles(), "sphark run"));
   }
   // Resuming (-restart, or -i of a snapshot of sphark run in its own folder): where it stood.
   bool resume = false, found = false;
@@ -691,6 +719,15 @@ PetscErrorCode RunHydro() {
   }
   const int dim = c.init.parts.box.dim;
   const bool continuity = ho.density == DensityMethod::kContinuity;
+  {  // a set the SPH sums can use, and memory for it
+    Kernel kernel;
+    PetscCall(Kernel::Create(ho.kernel, dim, &kernel));
+    const double eta = ho.eta > 0 ? ho.eta : DefaultEta(kernel);
+    const double ngb = dim == 1 ? 2 * eta : dim == 2 ? M_PI * eta * eta : 4.0 / 3 * M_PI * eta * eta * eta;
+    const PetscInt64 n = c.init.parts.size();
+    PetscCall(CheckParticleSet(c.init.parts, (PetscInt64)std::ceil(ngb), input[0] ? input : "the scene"));
+    PetscCall(CheckMemory((double)n * RunBytesPerParticle(ho, dim), n, "sphark run"));
+  }
   c.layout = StateLayout::Make(dim, continuity, ho.eos == EquationOfState::kIdealGas);
   PetscCall(c.hydro.Setup(ho, c.init.parts.box, c.init.parts.mass, c.layout));
   PetscCall(c.implicit.Setup(ho, c.layout, c.init.parts.size()));
@@ -767,6 +804,22 @@ PetscErrorCode RunHydro() {
   PetscCall(SetImplicitPart(c, Y));
   PetscCall(SetFieldTolerances(c, ro, Y));
   PetscCall(TSSetSolution(c.ts, Y));
+  {  // the start time is the initial conditions'; the end after it
+    PetscReal tinit, tend;
+    PetscCall(TSGetTime(c.ts, &tinit));
+    PetscCall(TSGetMaxTime(c.ts, &tend));
+    PetscCheck(tinit == t0, PETSC_COMM_WORLD, PETSC_ERR_ARG_INCOMP,
+               "-ts_init_time %g differs from the time of the initial conditions, %g: drop "
+               "-ts_init_time (a snapshot's Header/Time sets the start)",
+               (double)tinit, t0);
+    PetscCheck(!(resume && tend == t0), PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
+               "%s is at the run's end time %g: nothing to resume; give a later -ts_max_time to "
+               "continue the run",
+               input, t0);
+    PetscCheck(std::isfinite((double)tend) && tend > t0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
+               "-ts_max_time %g is not after the start time %g: give a later end time",
+               (double)tend, t0);
+  }
   PetscCall(TSSetUp(c.ts));
   if (cli::HelpRequested()) {
     PetscCall(TSDestroy(&c.ts));

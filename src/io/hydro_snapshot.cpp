@@ -62,7 +62,10 @@ PetscErrorCode HydroInitialStateRead(const std::string &path, const HydroOptions
   const char *p = path.c_str();
   bool found;
   PetscCall(SnapshotReadField(path, "Velocities", 3, &s->velocity, &found));
-  if (!found) s->velocity.assign(3 * (size_t)n, 0.0);
+  PetscCheck(found, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+             "%s has no PartType0/Velocities, which a run starts from (write zeros for a gas at "
+             "rest)",
+             p);
   PetscCheck((PetscInt)s->velocity.size() == 3 * n, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
              "%s: PartType0/Velocities has %zu values; expected %" PetscInt_FMT " x 3", p,
              s->velocity.size(), n);
@@ -89,6 +92,10 @@ PetscErrorCode HydroInitialStateRead(const std::string &path, const HydroOptions
   s->density.clear();
   if (opts.density == DensityMethod::kContinuity) {
     PetscCall(SnapshotReadField(path, "Density", 1, &s->density, &found));
+    PetscCheck(!found || (PetscInt)s->density.size() == n, PETSC_COMM_SELF,
+               PETSC_ERR_FILE_UNEXPECTED,
+               "%s: PartType0/Density has %zu values; expected %" PetscInt_FMT " (one per particle)",
+               p, s->density.size(), n);
     if (found)
       for (PetscInt a = 0; a < n; ++a)
         PetscCheck(std::isfinite(s->density[a]) && s->density[a] > 0, PETSC_COMM_SELF,

@@ -129,6 +129,13 @@ PetscErrorCode OpenDataset(hid_t gas, const char *name, const char *path, H5Hand
             "%s: PartType0/%s has rank %d; expected 1 or 2", path, name, *rank);
   dims[1] = 1;
   H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  H5Handle type(H5Dget_type(dset->get()), H5Tclose);
+  const H5T_class_t cls = H5Tget_class(type.get());
+  if (cls != H5T_FLOAT && cls != H5T_INTEGER)
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+            "%s: PartType0/%s holds %s, not numbers; write it as floating-point (or integer) "
+            "values",
+            path, name, cls == H5T_STRING ? "strings" : "a non-numeric type");
   PetscFunctionReturn(0);
 }
 
@@ -136,15 +143,26 @@ PetscErrorCode OpenForReading(const std::string &path, H5Handle *file) {
   PetscFunctionBeginUser;
   SilenceHdf5();
   std::error_code ec;
+  if (path.empty())
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "The input file name is empty: give -i FILE");
   if (!std::filesystem::exists(path, ec))
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Input file %s does not exist", path.c_str());
+  if (std::filesystem::is_directory(path, ec))
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Input %s is a folder; give an HDF5 file",
+            path.c_str());
+  if (access(path.c_str(), R_OK) != 0)
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Input file %s is not readable (permissions)",
+            path.c_str());
   if (H5Fis_hdf5(path.c_str()) <= 0)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
             "Input file %s is not an HDF5 file (expected a GADGET/SWIFT HDF5 snapshot)",
             path.c_str());
   *file = H5Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (!file->ok())
-    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Cannot open %s for reading", path.c_str());
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_READ,
+            "Input file %s is damaged: it starts as HDF5 but cannot be opened (truncated by an "
+            "interrupted write or copy?)",
+            path.c_str());
   PetscFunctionReturn(0);
 }
 
@@ -212,6 +230,7 @@ PetscErrorCode SnapshotRead(const std::string &path, bool default_periodic, Part
   int dim = 3, periodic[3] = {default_periodic, default_periodic, default_periodic};
   double boxvec[3] = {0, 0, 0}, lo[3] = {0, 0, 0}, masstable[6] = {0, 0, 0, 0, 0, 0};
   double time = 0;
+  long long header_count = -1;
   bool have_box = false;
   if (H5Lexists(file.get(), "Header", H5P_DEFAULT) > 0) {
     H5Handle header(H5Gopen2(file.get(), "Header", H5P_DEFAULT), H5Gclose);
@@ -228,7 +247,19 @@ PetscErrorCode SnapshotRead(const std::string &path, bool default_periodic, Part
     ReadAttribute(h, "Periodic", H5T_NATIVE_INT, periodic, 3);
     ReadAttribute(h, "MassTable", H5T_NATIVE_DOUBLE, masstable, 6);
     ReadAttribute(h, "Time", H5T_NATIVE_DOUBLE, &time, 1);
+    // The particle count, when the header gives it (scalar or array of 6 or 7, with HighWord).
+    unsigned long long count[7] = {0}, high[7] = {0};
+    const int ncount = ReadAttribute(h, "NumPart_ThisFile", H5T_NATIVE_ULLONG, count, 7);
+    ReadAttribute(h, "NumPart_Total_HighWord", H5T_NATIVE_ULLONG, high, 7);
+    header_count = ncount > 0 ? (long long)(count[0] + (high[0] << 32)) : -1;
   }
+  if (!std::isfinite(time))
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+            "%s: Header/Time is %g; it must be a finite number", p, time);
+  for (int k = 0; k < 3; ++k)
+    if (!std::isfinite(boxvec[k]) || !std::isfinite(lo[k]))
+      SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+              "%s: Header/BoxSize or BoxOrigin is not finite (axis %d)", p, k);
   if (dim < 1 || dim > 3)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: Header/Dimension is %d; expected 1-3",
             p, dim);
@@ -248,6 +279,11 @@ PetscErrorCode SnapshotRead(const std::string &path, bool default_periodic, Part
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
             "%s: PartType0/Coordinates has shape %llu x %llu; expected N x 3 (or N x %d)", p,
             (unsigned long long)n, (unsigned long long)ncol, dim);
+  if (header_count >= 0 && (hsize_t)header_count != n)
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+            "%s: Header/NumPart_ThisFile says %lld gas particles but PartType0/Coordinates has "
+            "%llu: the file is inconsistent",
+            p, header_count, (unsigned long long)n);
   std::vector<double> raw(n * ncol);
   if (H5Dread(dset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data()) < 0)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_READ, "%s: cannot read PartType0/Coordinates", p);
@@ -309,6 +345,18 @@ PetscErrorCode SnapshotRead(const std::string &path, bool default_periodic, Part
               "%s: axis %d is periodic but Header/BoxSize is %s; give a positive BoxSize or "
               "mark the box open",
               p, k, have_box ? "not positive" : "missing");
+    if (box.periodic[k]) {  // the particles must lie in the periodic box, or it wraps them
+      const double tol = 1e-9 * box.len[k];
+      for (hsize_t i = 0; i < n; ++i) {
+        const double x = parts->x[3 * i + k];
+        if (x < box.lo[k] - tol || x > box.lo[k] + box.len[k] + tol)
+          SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+                  "%s: particle %llu lies at %.9g on axis %d, outside the periodic box [%g, %g): "
+                  "the BoxSize is smaller than the particles' extent; give the right "
+                  "Header/BoxSize (and BoxOrigin), or mark the box open (Header/Periodic 0)",
+                  p, (unsigned long long)i, x, k, box.lo[k], box.lo[k] + box.len[k]);
+      }
+    }
     if (!box.periodic[k] && !(box.len[k] > 0)) {
       double mn = parts->x[k], mx = parts->x[k];
       for (hsize_t i = 0; i < n; ++i) {

@@ -22,6 +22,7 @@ namespace {
 class CoolingScene : public Scene {
  public:
   const char *name() const override { return "cooling"; }
+  double ExpectedParticles() const override { return (double)n_; }
   double EndTime() const override {
     const double w0 = std::fabs(e0_ - opts_.cooling_floor), k = opts_.cooling_rate * kRho;
     const double beta = opts_.cooling_beta;

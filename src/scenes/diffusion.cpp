@@ -25,6 +25,7 @@ class DiffusionScene : public Scene {
  public:
   explicit DiffusionScene(int dim) : dim_(dim), n_(dim == 1 ? 200 : 48) {}
   const char *name() const override { return dim_ == 1 ? "diffusion1d" : "diffusion2d"; }
+  double ExpectedParticles() const override { return std::pow((double)n_, dim_); }
   double EndTime() const override { return 1.5 * sigma0_ * sigma0_ / chi_; }
 
   PetscErrorCode SetFromOptions() override {

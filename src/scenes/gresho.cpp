@@ -32,6 +32,7 @@ double GreshoPressure(double r) {
 class GreshoScene : public Scene {
  public:
   const char *name() const override { return "gresho"; }
+  double ExpectedParticles() const override { return (double)n_ * n_; }
   double EndTime() const override { return 1.0; }
 
   PetscErrorCode SetFromOptions() override {

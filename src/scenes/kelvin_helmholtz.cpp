@@ -38,6 +38,7 @@ namespace {
 class KelvinHelmholtzScene : public Scene {
  public:
   const char *name() const override { return "kh2d"; }
+  double ExpectedParticles() const override { return (double)n_ * n_; }
   double EndTime() const override { return 1.5; }
 
   PetscErrorCode SetFromOptions() override {

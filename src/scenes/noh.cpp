@@ -33,6 +33,7 @@ class NohScene : public Scene {
  public:
   explicit NohScene(int dim) : dim_(dim), n_(dim == 1 ? 100 : dim == 2 ? 64 : 24) {}
   const char *name() const override { return dim_ == 1 ? "noh1d" : dim_ == 2 ? "noh2d" : "noh3d"; }
+  double ExpectedParticles() const override { return std::pow((double)n_, dim_); }
   double EndTime() const override { return 0.6; }
 
   PetscErrorCode SetFromOptions() override {

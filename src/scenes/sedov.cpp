@@ -26,6 +26,7 @@ class SedovScene : public Scene {
  public:
   explicit SedovScene(int dim) : dim_(dim), n_(dim == 2 ? 48 : 24) {}
   const char *name() const override { return dim_ == 2 ? "sedov2d" : "sedov3d"; }
+  double ExpectedParticles() const override { return std::pow((double)n_, dim_); }
   double EndTime() const override { return dim_ == 2 ? 0.1 : 0.05; }
 
   PetscErrorCode SetFromOptions() override {

@@ -22,6 +22,7 @@ namespace {
 class ShearWaveScene : public Scene {
  public:
   const char *name() const override { return "shearwave2d"; }
+  double ExpectedParticles() const override { return (double)n_ * n_; }
   double EndTime() const override { return 1 / (nu_ * kK * kK); }
 
   PetscErrorCode SetFromOptions() override {

@@ -1,9 +1,12 @@
 // The Sod (1978, J. Comput. Phys. 27, 1) shock tube, in the geometry of SWIFT's SodShock_1D and
 // SodShock_3D examples so that figures compare directly with that code:
 //   1-D  periodic x in [0, 2); 8/9 of the particles at x_i = (i + 1/2)/nL in [0, 1) and 1/9 at
-//        1 + (j + 1/2)/nR in [1, 2), equal masses; -scene_n sets the total (900 by default).
+//        1 + (j + 1/2)/nR in [1, 2); -scene_n sets the total (900 by default).
 //   3-D  periodic box 2 x 0.5 x 0.5; simple cubic lattices, spacing dL = 0.5/nL on the left,
-//        2 dL on the right (equal masses); -scene_nl sets nL (32: N = 2 nL^3 + nL^3/4).
+//        2 dL on the right; -scene_nl sets nL (32: N = 2 nL^3 + nL^3/4).
+// The spacings are fixed; the masses follow the densities, m = rho (volume per particle), so
+// they are equal for the default 1/8 ratio and any -scene_rho_l/-scene_rho_r is honoured (unequal
+// masses otherwise, e.g. the 1000:1 tube of the stress tests).
 // Left rho = 1, P = 1; right rho = 0.125, P = 0.1; v = 0; t_end = 0.2. The exact solution is
 // the Riemann problem at the interface x = 1 (Toro 2009, §4); L1 norms over |x - 1| < 0.5.
 #include <cmath>
@@ -19,6 +22,7 @@ class SodScene : public Scene {
  public:
   explicit SodScene(int dim) : dim_(dim) {}
   const char *name() const override { return dim_ == 1 ? "sod1d" : "sod3d"; }
+  double ExpectedParticles() const override { return dim_ == 1 ? (double)n_ : 2.25 * std::pow((double)nl_, 3); }
   double EndTime() const override { return 0.2; }
 
   PetscErrorCode SetFromOptions() override {
@@ -30,7 +34,7 @@ class SodScene : public Scene {
       PetscCall(PetscOptionsInt("-scene_nl", "Particles per 0.5 along each axis on the left (N = 2 nL^3 + nL^3/4)", "", nl_, &nl_, nullptr));
     PetscCall(PetscOptionsReal("-scene_rho_l", "Left density", "", left_.rho, &left_.rho, nullptr));
     PetscCall(PetscOptionsReal("-scene_p_l", "Left pressure", "", left_.p, &left_.p, nullptr));
-    PetscCall(PetscOptionsReal("-scene_rho_r", "Right density (the right lattice is set by the left one: only the 1/8 ratio is supported)", "", right_.rho, &right_.rho, nullptr));
+    PetscCall(PetscOptionsReal("-scene_rho_r", "Right density (the particle masses follow: equal for the 1/8 ratio)", "", right_.rho, &right_.rho, nullptr));
     PetscCall(PetscOptionsReal("-scene_p_r", "Right pressure", "", right_.p, &right_.p, nullptr));
     PetscOptionsEnd();
     PetscCheck(left_.rho > 0 && right_.rho > 0 && left_.p > 0 && right_.p > 0, PETSC_COMM_WORLD,
@@ -67,18 +71,20 @@ class SodScene : public Scene {
             x.push_back(dim_ == 3 ? (k + 0.5) * dx : 0.0);
           }
     };
-    double mass;
+    double mass_l, mass_r;  // rho times the volume per particle of each lattice
     PetscInt n_left;
     if (dim_ == 1) {
       n_left = n_ / 9 * 8;
       lattice(n_left, 1, 0.0);
       lattice(n_ / 9, 1, 1.0);
-      mass = left_.rho / n_left;
+      mass_l = left_.rho / n_left;
+      mass_r = right_.rho / (n_ / 9);
     } else {
       lattice(2 * nl_, nl_, 0.0);
       n_left = 2 * nl_ * nl_ * nl_;
       lattice(nl_, nl_ / 2, 1.0);
-      mass = left_.rho * 0.25 / n_left;
+      mass_l = left_.rho * 0.25 / n_left;
+      mass_r = right_.rho * 0.25 / (nl_ * nl_ * nl_ / 4);
     }
     const PetscInt n = (PetscInt)(x.size() / 3);
     p.resize(n);
@@ -88,7 +94,7 @@ class SodScene : public Scene {
     s->energy.resize(n);
     s->density.clear();  // the continuity equation starts from the summation density
     for (PetscInt a = 0; a < n; ++a) {
-      p.mass[a] = mass;
+      p.mass[a] = a < n_left ? mass_l : mass_r;
       const GasState &st = a < n_left ? left_ : right_;
       s->energy[a] = st.p / (gm1 * st.rho);
     }

@@ -38,6 +38,7 @@ class SoundWaveScene : public Scene {
   const char *name() const override {
     return dim_ == 1 ? "soundwave1d" : dim_ == 2 ? "soundwave2d" : "soundwave3d";
   }
+  double ExpectedParticles() const override { return std::pow((double)n_, dim_); }
   double EndTime() const override { return 1.0 / kCs; }
 
   PetscErrorCode SetFromOptions() override {

@@ -24,6 +24,7 @@ namespace {
 class SquareScene : public Scene {
  public:
   const char *name() const override { return "square2d"; }
+  double ExpectedParticles() const override { return 2.0 * n_ * n_; }
   double EndTime() const override { return 1.0; }
 
   PetscErrorCode SetFromOptions() override {
