@@ -3,6 +3,7 @@
 //   initialise PETSc -> pick the command -> the command reads its options, runs, reports ->
 //   finalise. Errors print one line saying what is wrong and give a non-zero exit status.
 #include <petscsys.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstring>
@@ -66,6 +67,13 @@ int main(int argc, char **argv) {
   int pargc = argc - 1;
   char **pargv = args.data();
 
+  // A missing options file would end PetscInitialize with a 12-line traceback: say it in one.
+  for (int i = 2; i + 1 < argc; ++i)
+    if (!std::strcmp(argv[i], "-options_file") && access(argv[i + 1], R_OK) != 0) {
+      std::fprintf(stderr, "sphark: error: -options_file %s: no such readable file (the scenes' "
+                           "options files are in options/)\n", argv[i + 1]);
+      return 1;
+    }
   PetscErrorCode ierr = PetscInitialize(&pargc, &pargv, nullptr, nullptr);
   if (ierr) return 1;
   ierr = sphark::cli::InstallErrorHandler();
