@@ -48,6 +48,16 @@ with tempfile.TemporaryDirectory() as tmp:
     rc, log = run(*scene("sod1d", os.path.join(tmp, "e2"), "-ts_max_time", "0.05"))
     check(rc == 0 and "WARNING" not in log, "an accurate run prints no energy warning")
 
+    # Diagnoses instead of integrator codes.
+    refused("a CFL number too large for the shock", scene("sod1d", os.path.join(tmp, "c5"), "-sph_cfl", "5"),
+            ["particle", "internal energy became", "lower -sph_cfl (now 5"])
+    refused("the top-hat kernel in run", scene("sod1d", os.path.join(tmp, "th"), "-sph_kernel", "tophat"),
+            ["tophat has no gradient", "smooth kernel"], folder=os.path.join(tmp, "th"))
+    refused("gamma = inf", scene("sod1d", os.path.join(tmp, "gi"), "-sph_gamma", "inf"),
+            ["-sph_gamma", "finite"], folder=os.path.join(tmp, "gi"))
+    refused("a tiny eta", scene("sod1d", os.path.join(tmp, "eta"), "-sph_eta", "0.3"),
+            ["No smoothing length for particle", "-sph_eta 0.3", "neighbours"])
+
     # --- Options -----------------------------------------------------------------------------
     out = os.path.join(tmp, "d.hdf5")
     refused("-ic_n beyond 32 bits", ("density", "-ic", "lattice", "-ic_n", "4294967306", "-o", out),
@@ -101,6 +111,8 @@ with tempfile.TemporaryDirectory() as tmp:
     run_from("a Density shorter than N (continuity)", ics(os.path.join(tmp, "short.hdf5"), extra={"Density": np.ones(5)}),
              ["Density has 5 values", "expected 64"], "-sph_density", "continuity")
     run_from("no Velocities", ics(os.path.join(tmp, "nov.hdf5"), drop=("Velocities",)), ["no PartType0/Velocities"])
+    run_from("zero internal energy (ideal gas)", ics(os.path.join(tmp, "e0.hdf5"), extra={"InternalEnergy": np.zeros(64)}),
+             ["internal energy 0", "positive"])
     run_from("Header/Time NaN", ics(os.path.join(tmp, "nan.hdf5"), time=float("nan")), ["Header/Time", "finite"])
     run_from("string-typed dataset", ics(os.path.join(tmp, "str.hdf5"), extra={"InternalEnergy": np.array([b"x"] * 64)}),
              ["InternalEnergy holds strings"])

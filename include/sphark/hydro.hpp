@@ -16,6 +16,7 @@
 #include <petscsys.h>
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "sphark/kernel.hpp"
@@ -97,6 +98,11 @@ class Hydro {
 
   // Auxiliaries of the most recent Rhs/Auxiliaries call (its y), for monitors.
   const HydroAuxiliaries &last() const { return aux_; }
+
+  // Why the smoothing length of particle a has no solution at the last evaluation's positions
+  // (coincident particles, too small an eta, a box too small for the kernel), and what to change
+  // (src/physics/hydro_diagnosis.cpp).
+  std::string DiagnoseSmoothingLength(PetscInt a) const;
 
   // Number of Rhs calls so far (statistics only; never changes a result).
   PetscInt rhs_calls() const { return rhs_calls_; }

@@ -13,10 +13,16 @@ namespace sphark::cli {
 namespace {
 
 PetscBool g_traceback = PETSC_FALSE;
+bool g_capturing = false;
+std::string g_captured;
 
 PetscErrorCode ShortErrorHandler(MPI_Comm comm, int line, const char *func, const char *file,
                                  PetscErrorCode n, PetscErrorType p, const char *mess, void *) {
   if (g_traceback) return PetscTraceBackErrorHandler(comm, line, func, file, n, p, mess, nullptr);
+  if (g_capturing) {
+    if (p == PETSC_ERROR_INITIAL && g_captured.empty()) g_captured = mess && mess[0] ? mess : "error";
+    return n;
+  }
   if (p == PETSC_ERROR_INITIAL) {
     const char *text = nullptr;
     PetscErrorMessage(n, &text, nullptr);
@@ -99,6 +105,16 @@ PetscErrorCode CheckIntegerOptions() {
   }
   PetscCall(PetscFree(all));
   PetscFunctionReturn(0);
+}
+
+void BeginCapture() {
+  g_capturing = true;
+  g_captured.clear();
+}
+
+std::string EndCapture() {
+  g_capturing = false;
+  return g_captured;
 }
 
 bool HelpRequested() {

@@ -20,6 +20,11 @@ PetscErrorCode CheckUnusedOptions();
 // would wrap -ic_n 4294967306 to 10). Call before the options are read.
 PetscErrorCode CheckIntegerOptions();
 
+// While capturing, the first error message is kept (CapturedError) instead of printed, so that
+// the caller can replace it with a diagnosis; EndCapture prints nothing either.
+void BeginCapture();
+std::string EndCapture();
+
 // True when -help (or -h) was given.
 bool HelpRequested();
 

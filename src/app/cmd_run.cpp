@@ -73,6 +73,13 @@ struct RunContext {
   double checkpoint_wall = 0;     // seconds of wall time between checkpoints (0: none)
   PetscLogDouble last_checkpoint = 0;
   int interrupted = 0;            // the signal that stopped the run
+  // The last state the domain check rejected: which particle, which quantity (for a diagnosis).
+  struct {
+    PetscInt particle = -1;
+    const char *quantity = "";
+    double value = 0, time = 0;
+    PetscInt count = 0;
+  } rejected;
 };
 
 // Whether the positions in y are those the implicit physics' geometry was taken at.
@@ -283,20 +290,28 @@ PetscErrorCode FormMomentumRhs(TS, PetscReal t, Vec q, Vec pdot, void *ctx) {
 // continuity equation, densities; finite positions): integrators retry a rejected stage with a
 // smaller step (TSSetFunctionDomainError; the SUNDIALS types treat it as a recoverable failure)
 // instead of failing on the negative pressure an overshooting stage would give.
-PetscErrorCode StateInDomain(TS ts, PetscReal, Vec Y, PetscBool *accept) {
+PetscErrorCode StateInDomain(TS ts, PetscReal t, Vec Y, PetscBool *accept) {
   PetscFunctionBeginUser;
   void *ctx;
   PetscCall(TSGetApplicationContext(ts, &ctx));
-  const RunContext *c = (const RunContext *)ctx;
+  RunContext *c = (RunContext *)ctx;
   const StateLayout &L = c->layout;
   const PetscScalar *y;
   PetscCall(VecGetArrayRead(Y, &y));
   bool ok = true;
   for (PetscInt a = 0; a < c->hydro.size() && ok; ++a) {
     const PetscScalar *ya = &y[(size_t)a * L.bs];
-    for (int k = 0; k < L.dim; ++k) ok = ok && std::isfinite(ya[L.r + k]);
-    if (L.HasEnergy()) ok = ok && ya[L.e] > 0;
-    if (L.HasDensity()) ok = ok && ya[L.rho] > 0;
+    const char *bad = nullptr;
+    double value = 0;
+    for (int k = 0; k < L.dim; ++k)
+      if (!std::isfinite(ya[L.r + k])) bad = "position", value = ya[L.r + k];
+    if (L.HasEnergy() && !(ya[L.e] > 0)) bad = "internal energy", value = ya[L.e];
+    if (L.HasDensity() && !(ya[L.rho] > 0)) bad = "density", value = ya[L.rho];
+    if (bad) {  // kept for the diagnosis if the integrator gives up
+      ok = false;
+      c->rejected.particle = a, c->rejected.quantity = bad, c->rejected.value = value;
+      c->rejected.time = t, ++c->rejected.count;
+    }
   }
   *accept = ok ? PETSC_TRUE : PETSC_FALSE;
   PetscCall(VecRestoreArrayRead(Y, &y));
@@ -656,6 +671,36 @@ double RunBytesPerParticle(const HydroOptions &ho, int dim) {
 
 PetscErrorCode RunHydroChecked();
 
+// TSSolve; if the integrator gives up, the error names the particle, the quantity, the likely
+// cause and what to change, with the integrator's own message after it.
+PetscErrorCode SolveWithDiagnosis(RunContext &c, const HydroOptions &ho, Vec Y) {
+  PetscFunctionBeginUser;
+  c.rejected.count = 0;
+  cli::BeginCapture();
+  const PetscErrorCode ierr = TSSolve(c.ts, Y);
+  const std::string what = cli::EndCapture();
+  if (!ierr) PetscFunctionReturn(0);
+  TSType type;
+  PetscCall(TSGetType(c.ts, &type));
+  std::string diagnosis;
+  if (c.rejected.count > 0 && (what.find("RHSFUNC") != std::string::npos ||
+                               what.find("recoverable") != std::string::npos ||
+                               what.find("DIVERGED") != std::string::npos)) {
+    char text[900];
+    std::snprintf(text, sizeof(text),
+                  "at t = %.6g the integrator found no step that keeps the state valid: particle "
+                  "%lld's %s became %.3g. The step is too large for the flow: lower -sph_cfl "
+                  "(now %g; 0.3 is safe for shocks) or tighten -ts_rtol/-ts_atol; if the gas is "
+                  "cold or strongly shocked, raise -sph_av_alpha",
+                  c.rejected.time, (long long)c.rejected.particle, c.rejected.quantity,
+                  c.rejected.value, ho.cfl);
+    diagnosis = text;
+  }
+  if (diagnosis.empty())
+    SETERRQ(PETSC_COMM_WORLD, ierr, "%s", what.c_str());
+  SETERRQ(PETSC_COMM_WORLD, ierr, "%s [%s: %s]", diagnosis.c_str(), type, what.c_str());
+}
+
 // Out of memory is an error message, not an abort.
 PetscErrorCode RunHydro() {
   try {
@@ -675,6 +720,10 @@ PetscErrorCode RunHydroChecked() {
   PetscCall(cli::CheckIntegerOptions());
   PetscCall(ReadRunOptions(&ro));
   PetscCall(HydroOptionsFromCommandLine(&ho));
+  PetscCheck(std::string(ho.kernel) != "tophat", PETSC_COMM_WORLD, PETSC_ERR_ARG_INCOMP,
+             "-sph_kernel tophat has no gradient inside its support (dW/dr = 0), so it gives no "
+             "pressure forces: sphark run needs a smooth kernel (cubic, quintic, wendland2, "
+             "wendland4, wendland6); the top-hat is for sphark density");
   UnitSystem units;
   PetscCall(UnitSystemFromOptions(&units));
   c.progress_s = ro.progress_s;
@@ -936,7 +985,7 @@ PetscErrorCode RunHydroChecked() {
                             : tmax;
     c.next_index = index;
     PetscCall(TSSetMaxTime(c.ts, next));
-    PetscCall(TSSolve(c.ts, Y));
+    PetscCall(SolveWithDiagnosis(c, ho, Y));
     PetscReal tr;
     PetscCall(TSGetSolveTime(c.ts, &tr));
     TSConvergedReason reason;

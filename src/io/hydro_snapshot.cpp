@@ -83,10 +83,10 @@ PetscErrorCode HydroInitialStateRead(const std::string &path, const HydroOptions
                "%s: PartType0/InternalEnergy has %zu values; expected %" PetscInt_FMT, p,
                s->energy.size(), n);
     for (PetscInt a = 0; a < n; ++a)
-      PetscCheck(std::isfinite(s->energy[a]) && s->energy[a] >= 0, PETSC_COMM_SELF,
+      PetscCheck(std::isfinite(s->energy[a]) && s->energy[a] > 0, PETSC_COMM_SELF,
                  PETSC_ERR_FILE_UNEXPECTED,
-                 "%s: particle %" PetscInt_FMT " has internal energy %g; it must be finite and "
-                 "non-negative",
+                 "%s: particle %" PetscInt_FMT " has internal energy %g; an ideal gas needs it "
+                 "finite and positive (a cold gas: give a small positive value)",
                  p, a, s->energy[a]);
   }
   s->density.clear();

@@ -510,9 +510,7 @@ PetscErrorCode Hydro::DensityPass(const double *y) {
   bool uncovered = false;
   for (const ThreadWork &w : work_) {
     PetscCheck(w.failed != 1, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
-               "The smoothing length of particle %" PetscInt_FMT " did not converge in %" PetscInt_FMT
-               " iterations (raise -sph_h_max_iter or loosen -sph_h_tol)",
-               w.failed_particle, opts_.h_max_iter);
+               "No smoothing length for %s", DiagnoseSmoothingLength(w.failed_particle).c_str());
     PetscCheck(w.failed != 2, PETSC_COMM_SELF, PETSC_ERR_LIB, "The neighbour search failed");
     PetscCheck(w.failed != 3, PETSC_COMM_SELF, PETSC_ERR_FP,
                "Particle %" PetscInt_FMT " has density %g: the integration has gone unstable",

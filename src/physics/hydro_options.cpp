@@ -1,6 +1,7 @@
 // The -sph_* options of the hydrodynamics (listed by -help under "SPH hydrodynamics").
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "sphark/hydro.hpp"
 
@@ -49,6 +50,16 @@ PetscErrorCode HydroOptionsFromCommandLine(HydroOptions *o) {
 
   Kernel probe;
   PetscCall(Kernel::Create(o->kernel, 1, &probe));
+  const std::pair<const char *, double> reals[] = {
+      {"-sph_eta", o->eta}, {"-sph_gamma", o->gamma}, {"-sph_cs", o->cs},
+      {"-sph_av_alpha", o->av_alpha}, {"-sph_av_beta", o->av_beta}, {"-sph_ac_alpha", o->ac_alpha},
+      {"-sph_cfl", o->cfl}, {"-sph_h_tol", o->h_tol}, {"-sph_conductivity", o->conductivity},
+      {"-sph_viscosity", o->viscosity}, {"-sph_cooling_rate", o->cooling_rate},
+      {"-sph_cooling_beta", o->cooling_beta}, {"-sph_cooling_floor", o->cooling_floor},
+      {"-sph_diffusion_cfl", o->diffusion_cfl}, {"-sph_neighbour_skin", o->neighbour_skin}};
+  for (const auto &[name, value] : reals)
+    PetscCheck(std::isfinite(value), PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
+               "%s %g: give a finite number", name, value);
   PetscCheck(o->gamma > 1, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
              "-sph_gamma %g: the adiabatic index must be greater than 1", o->gamma);
   PetscCheck(o->cs > 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
