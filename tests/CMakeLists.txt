@@ -53,3 +53,8 @@ endif()
 add_test(NAME sod_reference_data
          COMMAND ${SPHARK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/data/make_sod_reference.py --check
                  ${CMAKE_CURRENT_SOURCE_DIR}/data/sod_exact_t0.2.csv)
+
+# The stress suite (tests/script_stress.py): ctest -L stress runs it alone.
+if(TEST script_stress)
+  set_tests_properties(script_stress PROPERTIES LABELS stress)
+endif()

@@ -5,6 +5,7 @@
 
 #include <petscsys.h>
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -63,6 +64,11 @@ class Scene {
   // The scene's settings, stored in snapshots for plot scripts.
   virtual SnapshotParameters Parameters() const = 0;
 };
+
+// Noisy initial conditions (-scene_jitter F): moves every particle by a uniform random offset of
+// up to +-F/2 of its nearest-neighbour distance per axis (wrapped into periodic boxes, kept in
+// open ones); F in [0, 0.5). The same seed gives the same set (src/scenes/jitter.cpp).
+PetscErrorCode JitterParticles(double fraction, std::uint64_t seed, ParticleSet *parts);
 
 // Creates the scene registered as `name`; errors listing the known scenes otherwise.
 PetscErrorCode SceneCreate(const char *name, std::unique_ptr<Scene> *scene);

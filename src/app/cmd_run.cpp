@@ -43,6 +43,8 @@ struct RunOptions {
   PetscBool snapshot_overwrite = PETSC_FALSE;    // -snapshot_overwrite: replace old snapshots
   double checkpoint_wall = 0;                    // -checkpoint_wall: seconds between checkpoints
   double energy_tolerance = 0.01;                // -sph_energy_tolerance: warn above this
+  double jitter = 0;                             // -scene_jitter: noise on the scene's lattice
+  PetscInt jitter_seed = 1;                      // -scene_jitter_seed
 };
 
 // Everything the TS callbacks need.
@@ -366,6 +368,8 @@ PetscErrorCode ReadRunOptions(RunOptions *o) {
   PetscCall(PetscOptionsBool("-snapshot_overwrite", "Replace snapshots an earlier run left in -snapshot_dir (otherwise refused)", "", o->snapshot_overwrite, &o->snapshot_overwrite, nullptr));
   PetscCall(PetscOptionsString("-restart", "Resume from this checkpoint (NAME_restart.hdf5) or snapshot of sphark run: numbering, output times and integrator state continue", "", o->restart, o->restart, sizeof(o->restart), nullptr));
   PetscCall(PetscOptionsReal("-checkpoint_wall", "Seconds of wall time between checkpoints (0: only on SIGTERM/SIGINT)", "", o->checkpoint_wall, &o->checkpoint_wall, nullptr));
+  PetscCall(PetscOptionsReal("-scene_jitter", "Noisy initial conditions: move each particle of the scene by up to +-F/2 of its nearest-neighbour distance per axis, F in [0, 0.5)", "", o->jitter, &o->jitter, nullptr));
+  PetscCall(PetscOptionsInt("-scene_jitter_seed", "Random seed of -scene_jitter", "", o->jitter_seed, &o->jitter_seed, nullptr));
   PetscCall(PetscOptionsReal("-sph_energy_tolerance", "Warn when the total energy changes by more than this fraction (0: never)", "", o->energy_tolerance, &o->energy_tolerance, nullptr));
   PetscCall(PetscOptionsReal("-sph_atol_r", "Absolute tolerance of positions (default -ts_atol)", "", o->atol[0], &o->atol[0], &o->atol_set[0]));
   PetscCall(PetscOptionsReal("-sph_atol_v", "Absolute tolerance of velocities (default -ts_atol)", "", o->atol[1], &o->atol[1], &o->atol_set[1]));
@@ -754,8 +758,11 @@ PetscErrorCode RunHydroChecked() {
                "start a new run from it with -i %s",
                input, input);
   }
+  PetscCheck(!(input[0] && ro.jitter > 0), PETSC_COMM_WORLD, PETSC_ERR_ARG_INCOMP,
+             "-scene_jitter perturbs a scene's initial conditions, not a file's: drop it with -i/-restart");
   if (input[0]) PetscCall(HydroInitialStateRead(input, ho, &c.init));
   else PetscCall(c.scene->Initialise(ho, &c.init));
+  if (!input[0]) PetscCall(JitterParticles(ro.jitter, (std::uint64_t)ro.jitter_seed, &c.init.parts));
   if (input[0]) {
     PetscCall(RunPositionRead(input, &c.position, &found));
     resume = found && (ro.restart[0] || SameFolder(std::filesystem::path(input).parent_path().string(),
@@ -893,6 +900,10 @@ PetscErrorCode RunHydroChecked() {
   params.push_back({"ts_rtol", ExactText(rtol)});
   params.push_back({"ts_atol", ExactText(atol)});
   if (input[0]) params.push_back({"input", input});
+  if (ro.jitter > 0) {
+    params.push_back({"scene_jitter", ExactText(ro.jitter)});
+    params.push_back({"scene_jitter_seed", std::to_string(ro.jitter_seed)});
+  }
   params.push_back({"units", units.name});
   c.params = params;
   c.info = HydroSnapshotInfo(ho, c.hydro.eta(), units, c.scene ? c.scene->name() : "run");

@@ -79,7 +79,10 @@ bool ProcessAlive(long pid) {
 
 SnapshotParameters RunPositionParameters(const RunPosition &p) {
   std::string history;
-  for (double h : p.history) history += (history.empty() ? "" : ",") + ExactText(h);
+  for (double h : p.history) {
+    if (!history.empty()) history += ',';
+    history += ExactText(h);
+  }
   return {{kKeys[0], ExactText(p.time)},
           {kKeys[1], ExactText(p.time_step)},
           {kKeys[2], std::to_string((long long)p.step)},

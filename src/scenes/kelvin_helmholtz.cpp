@@ -4,7 +4,7 @@
 //   vx = U1 - U_m e^{(y - 1/4)/L}; 1/4 <= y < 1/2: rho = rho2 + rho_m e^{(1/4 - y)/L},
 //   vx = U2 + U_m e^{(1/4 - y)/L}; mirrored about y = 1/2 above (with 3/4 for 1/4);
 //   rho1 = 1, rho2 = 2, rho_m = (rho1 - rho2)/2, U1 = 0.5, U2 = -0.5, U_m = (U1 - U2)/2,
-//   L = 0.025 (-scene_l), P = 2.5, gamma from -sph_gamma (5/3), vy = 0.01 sin(4 pi x).
+//   L = 0.025 (-scene_l), P = 2.5 (-scene_p), gamma from -sph_gamma (5/3), vy = 0.01 sin(4 pi x).
 // Particles (-scene_lattice, -scene_masses; n = -scene_n is the number per unit length of the
 // rho1 = 1 lattice):
 //   unequal  one lattice (square: n x n; hex: n per row, an even number ~ 2n/sqrt(3) of rows),
@@ -47,12 +47,15 @@ class KelvinHelmholtzScene : public Scene {
     PetscCall(PetscOptionsInt("-scene_n", "Lattice particles per side", "", n_, &n_, nullptr));
     PetscCall(PetscOptionsReal("-scene_l", "Smoothing length L of the shear layers", "", l_, &l_, nullptr));
     PetscCall(PetscOptionsReal("-scene_amp", "Amplitude of vy = A sin(4 pi x)", "", amp_, &amp_, nullptr));
+    PetscCall(PetscOptionsReal("-scene_p", "Uniform pressure P (2.5: Mach 0.49 for the shear 1 in the light layer at gamma 5/3; 0.3: Mach 1.4)", "", pressure_, &pressure_, nullptr));
     PetscCall(PetscOptionsEList("-scene_lattice", "Particle lattice", "", kLattices, 2, kLattices[lattice_], &lattice_, nullptr));
     PetscCall(PetscOptionsEList("-scene_masses", "unequal: one lattice, m = rho(y) dA; equal: one mass, spacing from rho(y)", "", kMasses, 2, kMasses[masses_], &masses_, nullptr));
     PetscOptionsEnd();
     PetscCheck(n_ >= 8, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
                "-scene_n %" PetscInt_FMT " must be at least 8", n_);
     PetscCheck(l_ > 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-scene_l must be positive");
+    PetscCheck(pressure_ > 0 && std::isfinite(pressure_), PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
+               "-scene_p must be positive");
     PetscFunctionReturn(0);
   }
 
