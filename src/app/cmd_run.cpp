@@ -24,6 +24,7 @@
 #include "sphark/implicit_physics.hpp"
 #include "sphark/integrators.hpp"
 #include "sphark/neighbour_jacobian.hpp"
+#include "sphark/particle_checks.hpp"
 #include "sphark/progress.hpp"
 #include "sphark/scene.hpp"
 
@@ -45,6 +46,8 @@ struct RunOptions {
   PetscBool snapshot_overwrite = PETSC_FALSE;    // -snapshot_overwrite: replace old snapshots
   double checkpoint_wall = 0;                    // -checkpoint_wall: seconds between checkpoints
   double energy_tolerance = 0.01;                // -sph_energy_tolerance: warn above this
+  double jitter = 0;                             // -scene_jitter: noise on the scene's lattice
+  PetscInt jitter_seed = 1;                      // -scene_jitter_seed
 };
 const char *const kJacobianNames[] = {"mf", "coloring"};
 
@@ -78,6 +81,13 @@ struct RunContext {
   double checkpoint_wall = 0;     // seconds of wall time between checkpoints (0: none)
   PetscLogDouble last_checkpoint = 0;
   int interrupted = 0;            // the signal that stopped the run
+  // The last state the domain check rejected: which particle, which quantity (for a diagnosis).
+  struct {
+    PetscInt particle = -1;
+    const char *quantity = "";
+    double value = 0, time = 0;
+    PetscInt count = 0;
+  } rejected;
 };
 
 // Whether the positions in y are those the implicit physics' geometry was taken at.
@@ -288,20 +298,28 @@ PetscErrorCode FormMomentumRhs(TS, PetscReal t, Vec q, Vec pdot, void *ctx) {
 // continuity equation, densities; finite positions): integrators retry a rejected stage with a
 // smaller step (TSSetFunctionDomainError; the SUNDIALS types treat it as a recoverable failure)
 // instead of failing on the negative pressure an overshooting stage would give.
-PetscErrorCode StateInDomain(TS ts, PetscReal, Vec Y, PetscBool *accept) {
+PetscErrorCode StateInDomain(TS ts, PetscReal t, Vec Y, PetscBool *accept) {
   PetscFunctionBeginUser;
   void *ctx;
   PetscCall(TSGetApplicationContext(ts, &ctx));
-  const RunContext *c = (const RunContext *)ctx;
+  RunContext *c = (RunContext *)ctx;
   const StateLayout &L = c->layout;
   const PetscScalar *y;
   PetscCall(VecGetArrayRead(Y, &y));
   bool ok = true;
   for (PetscInt a = 0; a < c->hydro.size() && ok; ++a) {
     const PetscScalar *ya = &y[(size_t)a * L.bs];
-    for (int k = 0; k < L.dim; ++k) ok = ok && std::isfinite(ya[L.r + k]);
-    if (L.HasEnergy()) ok = ok && ya[L.e] > 0;
-    if (L.HasDensity()) ok = ok && ya[L.rho] > 0;
+    const char *bad = nullptr;
+    double value = 0;
+    for (int k = 0; k < L.dim; ++k)
+      if (!std::isfinite(ya[L.r + k])) bad = "position", value = ya[L.r + k];
+    if (L.HasEnergy() && !(ya[L.e] > 0)) bad = "internal energy", value = ya[L.e];
+    if (L.HasDensity() && !(ya[L.rho] > 0)) bad = "density", value = ya[L.rho];
+    if (bad) {  // kept for the diagnosis if the integrator gives up
+      ok = false;
+      c->rejected.particle = a, c->rejected.quantity = bad, c->rejected.value = value;
+      c->rejected.time = t, ++c->rejected.count;
+    }
   }
   *accept = ok ? PETSC_TRUE : PETSC_FALSE;
   PetscCall(VecRestoreArrayRead(Y, &y));
@@ -356,6 +374,8 @@ PetscErrorCode ReadRunOptions(RunOptions *o) {
   PetscCall(PetscOptionsBool("-snapshot_overwrite", "Replace snapshots an earlier run left in -snapshot_dir (otherwise refused)", "", o->snapshot_overwrite, &o->snapshot_overwrite, nullptr));
   PetscCall(PetscOptionsString("-restart", "Resume from this checkpoint (NAME_restart.hdf5) or snapshot of sphark run: numbering, output times and integrator state continue", "", o->restart, o->restart, sizeof(o->restart), nullptr));
   PetscCall(PetscOptionsReal("-checkpoint_wall", "Seconds of wall time between checkpoints (0: only on SIGTERM/SIGINT)", "", o->checkpoint_wall, &o->checkpoint_wall, nullptr));
+  PetscCall(PetscOptionsReal("-scene_jitter", "Noisy initial conditions: move each particle of the scene by up to +-F/2 of its nearest-neighbour distance per axis, F in [0, 0.5)", "", o->jitter, &o->jitter, nullptr));
+  PetscCall(PetscOptionsInt("-scene_jitter_seed", "Random seed of -scene_jitter", "", o->jitter_seed, &o->jitter_seed, nullptr));
   PetscCall(PetscOptionsReal("-sph_energy_tolerance", "Warn when the total energy changes by more than this fraction (0: never)", "", o->energy_tolerance, &o->energy_tolerance, nullptr));
   PetscCall(PetscOptionsReal("-sph_atol_r", "Absolute tolerance of positions (default -ts_atol)", "", o->atol[0], &o->atol[0], &o->atol_set[0]));
   PetscCall(PetscOptionsReal("-sph_atol_v", "Absolute tolerance of velocities (default -ts_atol)", "", o->atol[1], &o->atol[1], &o->atol_set[1]));
@@ -649,13 +669,72 @@ PetscErrorCode ReportImplicitPhysics(RunContext &c, const HydroOptions &ho, Vec 
 
 }  // namespace
 
+// About what a run allocates per particle: the state and ~12 integrator vectors of it, the
+// hydro's ~40 per-particle values, and the Verlet lists (gather + scatter, index and distance,
+// radius (1 + skin) h; the kernel's neighbour number in dim dimensions).
+double RunBytesPerParticle(const HydroOptions &ho, int dim) {
+  Kernel kernel;
+  const double eta = ho.eta > 0 ? ho.eta : Kernel::Create(ho.kernel, dim, &kernel) ? 2.3 : DefaultEta(kernel);
+  const double ngb = dim == 1 ? 2 * eta : dim == 2 ? M_PI * eta * eta : 4.0 / 3 * M_PI * eta * eta * eta;
+  const int bs = 2 * dim + 2;
+  return 13 * 8.0 * bs + 40 * 8.0 + 2 * 12.0 * ngb * std::pow(1 + ho.neighbour_skin, dim);
+}
+
+PetscErrorCode RunHydroChecked();
+
+// TSSolve; if the integrator gives up, the error names the particle, the quantity, the likely
+// cause and what to change, with the integrator's own message after it.
+PetscErrorCode SolveWithDiagnosis(RunContext &c, const HydroOptions &ho, Vec Y) {
+  PetscFunctionBeginUser;
+  c.rejected.count = 0;
+  cli::BeginCapture();
+  const PetscErrorCode ierr = TSSolve(c.ts, Y);
+  const std::string what = cli::EndCapture();
+  if (!ierr) PetscFunctionReturn(0);
+  TSType type;
+  PetscCall(TSGetType(c.ts, &type));
+  std::string diagnosis;
+  if (c.rejected.count > 0 && (what.find("RHSFUNC") != std::string::npos ||
+                               what.find("recoverable") != std::string::npos ||
+                               what.find("DIVERGED") != std::string::npos)) {
+    char text[900];
+    std::snprintf(text, sizeof(text),
+                  "at t = %.6g the integrator found no step that keeps the state valid: particle "
+                  "%lld's %s became %.3g. The step is too large for the flow: lower -sph_cfl "
+                  "(now %g; 0.3 is safe for shocks) or tighten -ts_rtol/-ts_atol; if the gas is "
+                  "cold or strongly shocked, raise -sph_av_alpha",
+                  c.rejected.time, (long long)c.rejected.particle, c.rejected.quantity,
+                  c.rejected.value, ho.cfl);
+    diagnosis = text;
+  }
+  if (diagnosis.empty())
+    SETERRQ(PETSC_COMM_WORLD, ierr, "%s", what.c_str());
+  SETERRQ(PETSC_COMM_WORLD, ierr, "%s [%s: %s]", diagnosis.c_str(), type, what.c_str());
+}
+
+// Out of memory is an error message, not an abort.
 PetscErrorCode RunHydro() {
+  try {
+    return RunHydroChecked();
+  } catch (const std::bad_alloc &) {
+    std::fprintf(stderr, "sphark: error: out of memory: the run does not fit in this machine's "
+                         "memory; use fewer particles (-scene_n, -scene_nl)\n");
+    return PETSC_ERR_MEM;
+  }
+}
+
+PetscErrorCode RunHydroChecked() {
   PetscFunctionBeginUser;
   RunOptions ro;
   HydroOptions ho;
   RunContext c;
+  PetscCall(cli::CheckIntegerOptions());
   PetscCall(ReadRunOptions(&ro));
   PetscCall(HydroOptionsFromCommandLine(&ho));
+  PetscCheck(std::string(ho.kernel) != "tophat", PETSC_COMM_WORLD, PETSC_ERR_ARG_INCOMP,
+             "-sph_kernel tophat has no gradient inside its support (dW/dr = 0), so it gives no "
+             "pressure forces: sphark run needs a smooth kernel (cubic, quintic, wendland2, "
+             "wendland4, wendland6); the top-hat is for sphark density");
   UnitSystem units;
   PetscCall(UnitSystemFromOptions(&units));
   c.progress_s = ro.progress_s;
@@ -673,6 +752,8 @@ PetscErrorCode RunHydro() {
     PetscCall(SceneCreate(ro.scene, &c.scene));
     PetscCall(c.scene->SetFromOptions());
     PetscCall(c.scene->SetPhysics(ho));
+    if (!input[0] && c.scene->ExpectedParticles() > 0)  // before the scene allocates anything
+      PetscCall(CheckMemory(c.scene->ExpectedParticles() * RunBytesPerParticle(ho, 1), (PetscInt64)c.scene->ExpectedParticles(), "sphark run"));
   }
   // Resuming (-restart, or -i of a snapshot of sphark run in its own folder): where it stood.
   bool resume = false, found = false;
@@ -684,8 +765,11 @@ PetscErrorCode RunHydro() {
                "start a new run from it with -i %s",
                input, input);
   }
+  PetscCheck(!(input[0] && ro.jitter > 0), PETSC_COMM_WORLD, PETSC_ERR_ARG_INCOMP,
+             "-scene_jitter perturbs a scene's initial conditions, not a file's: drop it with -i/-restart");
   if (input[0]) PetscCall(HydroInitialStateRead(input, ho, &c.init));
   else PetscCall(c.scene->Initialise(ho, &c.init));
+  if (!input[0]) PetscCall(JitterParticles(ro.jitter, (std::uint64_t)ro.jitter_seed, &c.init.parts));
   if (input[0]) {
     PetscCall(RunPositionRead(input, &c.position, &found));
     resume = found && (ro.restart[0] || SameFolder(std::filesystem::path(input).parent_path().string(),
@@ -698,6 +782,15 @@ PetscErrorCode RunHydro() {
   }
   const int dim = c.init.parts.box.dim;
   const bool continuity = ho.density == DensityMethod::kContinuity;
+  {  // a set the SPH sums can use, and memory for it
+    Kernel kernel;
+    PetscCall(Kernel::Create(ho.kernel, dim, &kernel));
+    const double eta = ho.eta > 0 ? ho.eta : DefaultEta(kernel);
+    const double ngb = dim == 1 ? 2 * eta : dim == 2 ? M_PI * eta * eta : 4.0 / 3 * M_PI * eta * eta * eta;
+    const PetscInt64 n = c.init.parts.size();
+    PetscCall(CheckParticleSet(c.init.parts, (PetscInt64)std::ceil(ngb), input[0] ? input : "the scene"));
+    PetscCall(CheckMemory((double)n * RunBytesPerParticle(ho, dim), n, "sphark run"));
+  }
   c.layout = StateLayout::Make(dim, continuity, ho.eos == EquationOfState::kIdealGas);
   PetscCall(c.hydro.Setup(ho, c.init.parts.box, c.init.parts.mass, c.layout));
   PetscCall(c.implicit.Setup(ho, c.layout, c.init.parts.size()));
@@ -782,6 +875,22 @@ PetscErrorCode RunHydro() {
   }
   PetscCall(SetFieldTolerances(c, ro, Y));
   PetscCall(TSSetSolution(c.ts, Y));
+  {  // the start time is the initial conditions'; the end after it
+    PetscReal tinit, tend;
+    PetscCall(TSGetTime(c.ts, &tinit));
+    PetscCall(TSGetMaxTime(c.ts, &tend));
+    PetscCheck(tinit == t0, PETSC_COMM_WORLD, PETSC_ERR_ARG_INCOMP,
+               "-ts_init_time %g differs from the time of the initial conditions, %g: drop "
+               "-ts_init_time (a snapshot's Header/Time sets the start)",
+               (double)tinit, t0);
+    PetscCheck(!(resume && tend == t0), PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
+               "%s is at the run's end time %g: nothing to resume; give a later -ts_max_time to "
+               "continue the run",
+               input, t0);
+    PetscCheck(std::isfinite((double)tend) && tend > t0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
+               "-ts_max_time %g is not after the start time %g: give a later end time",
+               (double)tend, t0);
+  }
   PetscCall(TSSetUp(c.ts));
   if (cli::HelpRequested()) {
     PetscCall(TSDestroy(&c.ts));
@@ -806,6 +915,10 @@ PetscErrorCode RunHydro() {
   params.push_back({"ts_rtol", ExactText(rtol)});
   params.push_back({"ts_atol", ExactText(atol)});
   if (input[0]) params.push_back({"input", input});
+  if (ro.jitter > 0) {
+    params.push_back({"scene_jitter", ExactText(ro.jitter)});
+    params.push_back({"scene_jitter_seed", std::to_string(ro.jitter_seed)});
+  }
   params.push_back({"units", units.name});
   c.params = params;
   c.info = HydroSnapshotInfo(ho, c.hydro.eta(), units, c.scene ? c.scene->name() : "run");
@@ -900,7 +1013,7 @@ PetscErrorCode RunHydro() {
                             : tmax;
     c.next_index = index;
     PetscCall(TSSetMaxTime(c.ts, next));
-    PetscCall(TSSolve(c.ts, Y));
+    PetscCall(SolveWithDiagnosis(c, ho, Y));
     PetscReal tr;
     PetscCall(TSGetSolveTime(c.ts, &tr));
     TSConvergedReason reason;
