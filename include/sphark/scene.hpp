@@ -5,6 +5,7 @@
 
 #include <petscsys.h>
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -44,6 +45,9 @@ class Scene {
     (void)opts;
     return 0;
   }
+  // About how many particles Initialise will make with the options read (0: unknown), so that
+  // the memory a run needs is checked before anything is allocated.
+  virtual double ExpectedParticles() const { return 0; }
   // The time the scene runs to unless -ts_max_time says otherwise.
   virtual double EndTime() const = 0;
   // Builds the initial state for the given physics.
@@ -60,6 +64,11 @@ class Scene {
   // The scene's settings, stored in snapshots for plot scripts.
   virtual SnapshotParameters Parameters() const = 0;
 };
+
+// Noisy initial conditions (-scene_jitter F): moves every particle by a uniform random offset of
+// up to +-F/2 of its nearest-neighbour distance per axis (wrapped into periodic boxes, kept in
+// open ones); F in [0, 0.5). The same seed gives the same set (src/scenes/jitter.cpp).
+PetscErrorCode JitterParticles(double fraction, std::uint64_t seed, ParticleSet *parts);
 
 // Creates the scene registered as `name`; errors listing the known scenes otherwise.
 PetscErrorCode SceneCreate(const char *name, std::unique_ptr<Scene> *scene);
