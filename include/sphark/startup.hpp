@@ -8,7 +8,9 @@ namespace sphark {
 // Open MPI then spends most of a second on what only matters between processes: starting its
 // runtime daemon for dynamic process management, and selecting the UCX messaging layer. This
 // tells it to skip both (OMPI_MCA_ess_singleton_isolated=1, OMPI_MCA_pml=ob1), which brings
-// MPI_Init from ~0.8 s to ~0.08 s on a small machine. A value the user has set is kept, and
+// MPI_Init from ~0.8 s to ~0.1 s on a small machine. Isolated singletons would share one session
+// directory, so the process gets a private one (OMPI_MCA_orte_tmpdir_base, a new folder under
+// $TMPDIR or /tmp, removed at exit). A choice the user has made in the environment is kept, and
 // other MPI implementations ignore these variables. Launched processes are left alone.
 void PrepareSingletonMpi();
 

@@ -3,7 +3,7 @@
 //  - the types that need what sphark does not provide are refused with a message naming what
 //    they need and what to use instead, where PETSc would crash (alpha2, discgrad, mimex) or stop
 //    with an obscure error (mprk, irk, rosw, eimex);
-//  - glee runs at fixed CFL-limited steps (TSAdapt none), where it works;
+//  - glee and glle run at fixed CFL-limited steps (their adaptors none), where they work;
 //  - the implicit types that solve their stages with SNES (beuler, cn, theta, alpha, bdf, glle,
 //    pseudo) get a Jacobian-free Newton-Krylov solve by default: J v by differencing F (PETSc's
 //    MFFD; Knoll & Keyes 2004, J. Comput. Phys. 193, 357), GMRES, no preconditioner. Without it
@@ -68,6 +68,23 @@ PetscErrorCode CheckTSTypeSupported(TS ts) {
                "its default in sphark): with -ts_adapt_type %s it rejects every step or stalls",
                name);
     PetscCall(TSAdaptSetType(adapt, TSADAPTNONE));
+  }
+  // glle: its own step-size and order adaptor (TSGLLEAdapt, "both" by default) shrinks the steps
+  // erratically on the SPH system until the solve stops short of the end time; at fixed
+  // CFL-limited steps (adaptor none) it reaches the end with the default's error.
+  if (std::strcmp(type, TSGLLE) == 0) {
+    TSGLLEAdapt adapt;
+    PetscBool given;
+    char name[64] = "";
+    PetscCall(TSGLLEGetAdapt(ts, &adapt));
+    PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_adapt_type", name, sizeof(name), &given));
+    PetscCheck(!given || std::strcmp(name, TSGLLEADAPT_NONE) == 0, PetscObjectComm((PetscObject)ts),
+               PETSC_ERR_SUP,
+               "-ts_type glle works here only at fixed CFL-limited steps (-ts_adapt_type none, "
+               "its default in sphark): with -ts_adapt_type %s its steps shrink until the run "
+               "stops short of the end time",
+               name);
+    PetscCall(TSGLLEAdaptSetType(adapt, TSGLLEADAPT_NONE));
   }
   PetscFunctionReturn(0);
 }
