@@ -13,6 +13,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(SPHARK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SPHARK_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
 option(SPHARK_NATIVE "Compile for this machine's CPU (-march=native)" OFF)
+option(SPHARK_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang)" OFF)
 
 # --- Dependencies (Debian 12 packages; see README) ---------------------------
 # MPI first: the imported SUNDIALS::nvecpetsc target links MPI::MPI_C.
@@ -77,4 +78,7 @@ if(SPHARK_BUILD_TESTS)
 endif()
 if(SPHARK_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(SPHARK_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -4,6 +4,7 @@
 // turned into a PETSc error that names the file and the object. Writes go to
 // "<path>.tmp.<pid>" and are renamed into place only when complete.
 #include "sphark/snapshot.hpp"
+#include "sphark/particle_checks.hpp"
 
 #include <hdf5.h>
 #include <petscviewerhdf5.h>
@@ -136,6 +137,21 @@ PetscErrorCode OpenDataset(hid_t gas, const char *name, const char *path, H5Hand
             "%s: PartType0/%s holds %s, not numbers; write it as floating-point (or integer) "
             "values",
             path, name, cls == H5T_STRING ? "strings" : "a non-numeric type");
+  PetscFunctionReturn(0);
+}
+
+// Before a dataset of n x ncol values is read: n fits this build's counts, and the values fit in
+// memory (a damaged header can claim any size).
+PetscErrorCode CheckDatasetSize(const char *path, const char *name, hsize_t n, hsize_t ncol) {
+  PetscFunctionBeginUser;
+  if (n > (hsize_t)PETSC_MAX_INT)
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+            "%s: PartType0/%s has %llu rows, more than this build's 32-bit counts allow (%d): "
+            "the file is damaged, or needs a 64-bit-index build",
+            path, name, (unsigned long long)n, (int)PETSC_MAX_INT);
+  char what[256];
+  std::snprintf(what, sizeof(what), "%s: PartType0/%s", path, name);
+  PetscCall(CheckMemory(16.0 * (double)n * (double)ncol, (PetscInt64)n, what));
   PetscFunctionReturn(0);
 }
 
@@ -284,6 +300,7 @@ PetscErrorCode SnapshotRead(const std::string &path, bool default_periodic, Part
             "%s: Header/NumPart_ThisFile says %lld gas particles but PartType0/Coordinates has "
             "%llu: the file is inconsistent",
             p, header_count, (unsigned long long)n);
+  PetscCall(CheckDatasetSize(p, "Coordinates", n, ncol));
   std::vector<double> raw(n * ncol);
   if (H5Dread(dset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data()) < 0)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_READ, "%s: cannot read PartType0/Coordinates", p);
@@ -390,6 +407,7 @@ PetscErrorCode SnapshotReadField(const std::string &path, const std::string &nam
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
             "%s: PartType0/%s has %llu components per particle; expected %d", p, name.c_str(),
             (unsigned long long)ncol, ncomp);
+  PetscCall(CheckDatasetSize(p, name.c_str(), dims[0], ncol));
   values->resize(dims[0] * ncol);
   if (H5Dread(dset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values->data()) < 0)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_READ, "%s: cannot read PartType0/%s", p,
