@@ -376,6 +376,12 @@ PetscErrorCode TSStep_ARKode(TS ts) {
   if (tstop < PETSC_INFINITY) SPHARK_SUNCHECK(ts, call.SetStopTime(ark->mem, tstop));
 
   // One internal step (tout only gives the direction in ARK_ONE_STEP mode).
+  const PetscReal t_start = ts->ptime;
+  long netf_before = 0, ncfn_before = 0;
+  if (ts->adapt && ts->adapt->monitor) {
+    SPHARK_SUNCHECK(ts, call.GetNumErrTestFails(ark->mem, &netf_before));
+    if (ark->imex) SPHARK_SUNCHECK(ts, ARKStepGetNumNonlinSolvConvFails(ark->mem, &ncfn_before));
+  }
   ark->callback_error = 0;
   ark->last_message[0] = '\0';
   const realtype tout = (tstop < PETSC_INFINITY) ? tstop : ts->max_time;
@@ -397,6 +403,13 @@ PetscErrorCode TSStep_ARKode(TS ts) {
             ark->callback_error ? " (a PETSc callback failed, see above)" : "", hint);
   }
   SPHARK_SUNCHECK(ts, call.GetCurrentStep(ark->mem, &hnext));
+  if (ts->adapt && ts->adapt->monitor) {
+    long netf = 0, ncfn = 0;
+    SPHARK_SUNCHECK(ts, call.GetNumErrTestFails(ark->mem, &netf));
+    if (ark->imex) SPHARK_SUNCHECK(ts, ARKStepGetNumNonlinSolvConvFails(ark->mem, &ncfn));
+    PetscCall(MonitorStep(ts, "arkode", t_start, tret - t_start, hnext,
+                          netf - netf_before + ncfn - ncfn_before, 0));
+  }
   if (ark->own_controller) {  // the accepted attempt enters the controller's history
     ControllerHistory &H = ark->history;
     H.ehist[1] = H.ehist[0], H.ehist[0] = H.cand_e;
