@@ -507,9 +507,17 @@ PetscErrorCode CheckpointPostStep(TS ts) {
   const bool due = c->checkpoint_wall > 0 && now - c->last_checkpoint >= c->checkpoint_wall;
   if (!sig && !due) PetscFunctionReturn(0);
   Vec Y;
-  PetscReal t;
+  PetscReal t, dt, t_end;
   PetscCall(TSGetSolution(ts, &Y));
   PetscCall(TSGetTime(ts, &t));
+  // Not at the end of this segment (a snapshot time), nor one step before it: there the step
+  // size the TS reports is the one cut short to land on the segment's end, not the one the
+  // integrator will take next, and a run resumed from it would not continue exactly as the
+  // uninterrupted one. The checkpoint waits for the next step that is neither (the first step
+  // of the next segment at the latest).
+  PetscCall(TSGetTimeStep(ts, &dt));
+  PetscCall(TSGetMaxTime(ts, &t_end));
+  if (t + dt >= t_end * (1 - 1e-12)) PetscFunctionReturn(0);
   PetscCall(WriteCheckpoint(*c, Y, t));
   if (sig) {
     c->interrupted = sig;
@@ -1007,7 +1015,7 @@ PetscErrorCode RunHydroChecked() {
     e1 = e0;
   }
   double t = t0;
-  while (t < tmax && !signals::Pending()) {
+  while (t < tmax && !c.interrupted) {
     const double next = c.position.output_interval > 0
                             ? std::min((double)tmax, c.position.output_origin + index * c.position.output_interval)
                             : tmax;
@@ -1042,11 +1050,9 @@ PetscErrorCode RunHydroChecked() {
     PetscCall(Report(c, Y, t, index++, ro, &e1));
     PetscCall(TSSetMaxTime(c.ts, tmax));
   }
-  if (signals::Pending() && !c.interrupted && t < tmax) {  // the signal came between solves
-    c.interrupted = signals::Pending();
-    c.next_index = index;
-    PetscCall(WriteCheckpoint(c, Y, t));
-  }
+  if (signals::Pending() && !c.interrupted)  // in the run's last step: nothing is left to resume
+    PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%s received in the last step: the run is complete\n",
+                          signals::Name(signals::Pending())));
   signals::Restore();
   if (c.interrupted) {
     PetscReal tnow;
