@@ -58,7 +58,7 @@ struct HydroOptions {
   // -sph_implicit_geometry frozen|current: the implicit part's pairs, h and rho from the last
   // explicit evaluation (frozen), or from the positions of the state it is evaluated at.
   bool implicit_geometry_current = true;
-  double neighbour_skin = 0.2;                         // -sph_neighbour_skin (x h; 0: rebuild every F)
+  double neighbour_skin = 0.3;                         // -sph_neighbour_skin (x h; 0: rebuild every F)
 };
 
 // Reads the -sph_* options (listed by -help) into `opts`. dim sets the default eta.

@@ -237,6 +237,14 @@ class KdTree {
   Array<PetscInt> perm_;      // tree order -> original index
   Array<Node> nodes_;         // nodes_[0] is the root; a left child follows its parent
   Array<BuildPoint> scratch_;  // Build's working copy, kept for the next Build
+  // SymmetricWithin's working arrays, kept for the next call.
+  struct PairScratch {
+    std::vector<double> r2t, node_r2;
+    std::vector<PetscInt> leaves, start, count;
+    std::vector<int> owner;
+    std::vector<std::vector<PetscInt>> buffers;  // per thread
+  };
+  mutable PairScratch pair_scratch_;
 };
 
 }  // namespace sphark

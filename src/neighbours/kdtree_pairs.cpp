@@ -49,7 +49,12 @@ PetscErrorCode KdTree::SymmetricWithinT(const double *radius, std::vector<PetscI
   const PetscInt n = n_;
   // Squared radii in tree order (one entry of padding: leaves are read in whole pairs), and the
   // largest per node, children before parents (a child's index exceeds its parent's).
-  std::vector<double> r2t((size_t)n + 1, 0.0), node_r2(nodes_.size(), 0.0);
+  // Working arrays kept between calls (PairScratch): a rebuild every few steps would otherwise
+  // pay for fresh pages each time (first-touch faults cost more than the search on some VMs).
+  PairScratch &w = pair_scratch_;
+  std::vector<double> &r2t = w.r2t, &node_r2 = w.node_r2;
+  r2t.assign((size_t)n + 1, 0.0);
+  node_r2.assign(nodes_.size(), 0.0);
   for (PetscInt t = 0; t < n; ++t) {
     const PetscInt i = perm_[t];
     const double r = radius[i];
@@ -57,7 +62,8 @@ PetscErrorCode KdTree::SymmetricWithinT(const double *radius, std::vector<PetscI
                "Search radius %g of particle %" PetscInt_FMT " must be positive and finite", r, i);
     r2t[t] = r * r;
   }
-  std::vector<PetscInt> leaves;
+  std::vector<PetscInt> &leaves = w.leaves;
+  leaves.clear();
   for (PetscInt v = (PetscInt)nodes_.size() - 1; v >= 0; --v) {
     const Node &nd = nodes_[v];
     if (nd.left < 0) {
@@ -73,9 +79,14 @@ PetscErrorCode KdTree::SymmetricWithinT(const double *radius, std::vector<PetscI
 
   // Lists into per-thread buffers; where each particle's list starts, and its length.
   const int nthreads = n >= kPairsParallelMin ? omp_get_max_threads() : 1;
-  std::vector<std::vector<PetscInt>> buffers(nthreads);
-  std::vector<int> owner(n);
-  std::vector<PetscInt> start(n), count(n);
+  std::vector<std::vector<PetscInt>> &buffers = w.buffers;
+  if ((int)buffers.size() < nthreads) buffers.resize(nthreads);
+  for (auto &b : buffers) b.clear();  // capacity kept
+  std::vector<int> &owner = w.owner;
+  std::vector<PetscInt> &start = w.start, &count = w.count;
+  owner.resize(n);
+  start.resize(n);
+  count.resize(n);
   const Node *nodes = nodes_.data();
   const PetscInt *perm = perm_.data();
   // Box gaps are lower bounds up to rounding: compare them with a little slack.
