@@ -17,7 +17,8 @@ before this study; its own time error is checked against Dormand-Prince at rtol 
 smallest Sod resolution). Wall times are printed but are not the criterion: runs may share the
 machine.
 
-Usage: bench/defaults_study.py [EXE] [OUTDIR] [--quick]     (from the repository root)
+Usage: bench/defaults_study.py [EXE] [OUTDIR] [--quick] [--only=NAME ...]   (from the repository root;
+       --only=Sedov runs the problems whose name contains "Sedov")
 Writes OUTDIR/defaults_study.csv. Figures, not a test.
 """
 import csv
@@ -35,6 +36,7 @@ args = [a for a in sys.argv[1:] if not a.startswith("--")]
 exe = args[0] if args else "build/sphark"
 out = args[1] if len(args) > 1 else "out/defaults_study"
 quick = "--quick" in sys.argv
+only = [a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("--only=")]
 root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 os.makedirs(out, exist_ok=True)
 
@@ -43,10 +45,12 @@ CANDIDATES = [
     # Fixed steps at the CFL limit.
     ("leapfrog CFL 0.3", ["-ts_type", "basicsymplectic", "-sph_cfl", "0.3"]),
     ("RK4 CFL 1.2", ["-ts_type", "rk", "-ts_rk_type", "4", "-sph_cfl", "1.2"]),
+    ("RK4 CFL 1.5", ["-ts_type", "rk", "-ts_rk_type", "4", "-sph_cfl", "1.5"]),
     ("SSP RK(10,4) CFL 2", ["-ts_type", "ssp", "-ts_ssp_type", "rk104", "-sph_cfl", "2"]),
     # Error-controlled steps with the CFL limit as a cap.
     ("BS3 rtol 1e-2 CFL 0.6", ["-ts_type", "arkode", "-ts_rtol", "1e-2", "-ts_atol", "1e-2", "-sph_cfl", "0.6"]),
     ("BS3 rtol 1e-2 CFL 0.8", ["-ts_type", "arkode", "-ts_rtol", "1e-2", "-ts_atol", "1e-2", "-sph_cfl", "0.8"]),
+    ("BS3 rtol 1e-2 CFL 1.0", ["-ts_type", "arkode", "-ts_rtol", "1e-2", "-ts_atol", "1e-2", "-sph_cfl", "1.0"]),
     ("BS3 rtol 1e-3 CFL 0.8", ["-ts_type", "arkode", "-ts_rtol", "1e-3", "-ts_atol", "1e-3", "-sph_cfl", "0.8"]),
     ("CVODE rtol 1e-3 CFL 0.6", ["-ts_type", "cvode", "-ts_rtol", "1e-3", "-ts_atol", "1e-3", "-sph_cfl", "0.6"]),
     ("Zonneveld 4(3) rtol 1e-2 CFL 2", ["-ts_type", "arkode", "-arkode_erk_table", "ARKODE_ZONNEVELD_5_3_4",
@@ -72,6 +76,8 @@ PROBLEMS = [
     ("sound 3-D n 32", "soundwave3d.opts", ["-scene_n", "32"], "L1(v)/cA", "Velocities", 0, None),
     ("KH 2-D n 128", "kh2d.opts", ["-scene_n", "128"], "mode_amplitude", None, None, None),
 ]
+if only:
+    PROBLEMS = [p for p in PROBLEMS if any(o in p[0] for o in only)]
 if quick:
     PROBLEMS = [("Sod 3-D nL 12", "sod3d.opts", ["-scene_nl", "12"], "L1(rho)", "Density", None, sod_window)]
 
@@ -162,7 +168,7 @@ with tempfile.TemporaryDirectory() as tmp:
         rows.append([pname, "reference BS3 rtol 1e-6 CFL 0.3", ref["F"], ref["steps"], ref["rejected"],
                      ref["errors"][key], 0.0, 0.0, abs(ref["energy"]), ref["wall"]])
 
-with open(os.path.join(out, "defaults_study.csv"), "w", newline="") as f:
+with open(os.path.join(out, "defaults_study.csv"), "a" if only else "w", newline="") as f:
     w = csv.writer(f)
     w.writerow(["problem", "run", "F", "steps", "rejected", "spatial_error", "time_error",
                 "time_over_spatial", "energy_error", "wall_s"])

@@ -172,19 +172,16 @@ void PairSums(const ForceFields &F, const MinimumImage &mi, const Profile &profi
     const size_t b = (size_t)pb[c];
     // Minimum-image separation (MinimumImage::Delta) and the velocity difference along it.
     double dx0 = xa0 - xw[3 * b], dx1 = 0, dx2 = 0;
-    dx0 -= len0 * (double)(dx0 > half0);
-    dx0 += len0 * (double)(dx0 < -half0);
+    if (std::fabs(dx0) > half0) dx0 -= std::copysign(len0, dx0);
     double vr = (va0 - y[b * bs + lv]) * dx0;
     if constexpr (D > 1) {
       dx1 = xa1 - xw[3 * b + 1];
-      dx1 -= len1 * (double)(dx1 > half1);
-      dx1 += len1 * (double)(dx1 < -half1);
+      if (std::fabs(dx1) > half1) dx1 -= std::copysign(len1, dx1);
       vr += (va1 - y[b * bs + lv + 1]) * dx1;
     }
     if constexpr (D > 2) {
       dx2 = xa2 - xw[3 * b + 2];
-      dx2 -= len2 * (double)(dx2 > half2);
-      dx2 += len2 * (double)(dx2 < -half2);
+      if (std::fabs(dx2) > half2) dx2 -= std::copysign(len2, dx2);
       vr += (va2 - y[b * bs + lv + 2]) * dx2;
     }
     const double r = pr[c], inv_r = 1.0 / r;

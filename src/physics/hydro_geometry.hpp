@@ -1,6 +1,7 @@
 // Pair geometry for the SPH traversal: minimum-image separations and distances from one
-// particle to a list of others, as vectorisable loops (branch-free forms of Box::delta, the
-// same operations, so the same values bit for bit).
+// particle to a list of others, as loops that vectorise where the target has gathers (AVX2,
+// AVX-512) and stay cheap scalar code where it does not (SSE2); the same values as Box::delta
+// and Box::distance2, bit for bit.
 #pragma once
 
 #include <petscsys.h>
@@ -24,13 +25,13 @@ struct MinimumImage {
       half[k] = p ? 0.5 * box.len[k] : std::numeric_limits<double>::infinity();
     }
   }
-  // a - b along axis k, as Box::delta (inputs inside the box). The corrections are written as
-  // arithmetic (subtracting or adding len times 0 or 1; x - 0 = x exactly), not as branches,
-  // so loops over it vectorise.
+  // a - b along axis k, as Box::delta (inputs inside the box): beyond half a period, one period
+  // towards zero (copysign: the same result as Box::delta's two cases, bit for bit). A loop
+  // over it vectorises (with -fno-trapping-math, the select becomes a mask); in scalar code
+  // the branch is almost always predicted: only particles near a periodic face ever take it.
   double Delta(int k, double a, double b) const {
     double d = a - b;
-    d -= len[k] * static_cast<double>(d > half[k]);
-    d += len[k] * static_cast<double>(d < -half[k]);
+    if (std::fabs(d) > half[k]) d -= std::copysign(len[k], d);
     return d;
   }
 };
@@ -43,16 +44,16 @@ inline void ListDistancesT(const Box &box, const double *xa, const double *x, co
   const double a0 = xa[0], a1 = D > 1 ? xa[1] : 0, a2 = D > 2 ? xa[2] : 0;
 #pragma omp simd
   for (size_t c = 0; c < n; ++c) {
-    const double *xb = x + 3 * (size_t)list[c];
+    const size_t j = 3 * (size_t)list[c];
     double s = 0;
-    const double d0 = mi.Delta(0, a0, xb[0]);
+    const double d0 = mi.Delta(0, a0, x[j]);
     s += d0 * d0;
     if constexpr (D > 1) {
-      const double d1 = mi.Delta(1, a1, xb[1]);
+      const double d1 = mi.Delta(1, a1, x[j + 1]);
       s += d1 * d1;
     }
     if constexpr (D > 2) {
-      const double d2 = mi.Delta(2, a2, xb[2]);
+      const double d2 = mi.Delta(2, a2, x[j + 2]);
       s += d2 * d2;
     }
     r[c] = std::sqrt(s);
