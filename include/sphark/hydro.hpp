@@ -90,6 +90,21 @@ class Hydro {
   // dY/dt = F(Y) for the local state y (n * bs values), written to f. Pure in y.
   PetscErrorCode Rhs(const double *y, double *f);
 
+  // The derivatives of the active particles only (include/sphark/rate_classes.hpp for the
+  // classes; src/physics/hydro_active.cpp): rows a in active[0..k) of f are written as Rhs
+  // would write them at y (to the h tolerance: the h solves start from the last h), the other
+  // rows are left as they are. The h and density of every particle in a pair with an active
+  // one (its list) are solved from y as well, so the result is a function of y alone. The pair
+  // work is O((k + its neighbours) x neighbours), not O(N): counted in `cost` if given. The
+  // skin test and the position wrap still stream over all N positions (no pair work).
+  struct ActiveCost {
+    PetscInt solved = 0;         // particles whose h and rho were solved (active + neighbours)
+    PetscInt density_pairs = 0;  // list entries visited by their h solves
+    PetscInt force_pairs = 0;    // list entries visited by the force pass of the active ones
+  };
+  PetscErrorCode RhsActive(const double *y, const PetscInt *active, PetscInt k, double *f,
+                           ActiveCost *cost = nullptr);
+
   // Density, h and the other auxiliaries at y, without the force pass.
   PetscErrorCode Auxiliaries(const double *y, HydroAuxiliaries *aux);
 
@@ -128,6 +143,18 @@ class Hydro {
 
  private:
   PetscErrorCode DensityPass(const double *y);
+  PetscErrorCode PrepareNeighbours(const double *y);
+  // The particles the per-particle and force passes run over: all (no set), or a subset
+  // (RhsActive): pass_set_ for the equation of state and switches, force_set_ for the forces.
+  PetscInt pass_count() const { return pass_set_ ? pass_n_ : n_; }
+  PetscInt pass_particle(PetscInt i) const { return pass_set_ ? pass_set_[i] : i; }
+  PetscInt force_count() const { return force_set_ ? force_n_ : n_; }
+  PetscInt force_particle(PetscInt i) const { return force_set_ ? force_set_[i] : i; }
+  const PetscInt *pass_set_ = nullptr, *force_set_ = nullptr;
+  PetscInt pass_n_ = 0, force_n_ = 0;
+  std::vector<PetscInt> active_set_;        // RhsActive: active particles and their neighbours
+  std::vector<PetscInt> active_stamp_;      // generation at which a particle joined the set
+  PetscInt active_generation_ = 0;
   PetscErrorCode RebuildNeighbours(bool have_h);
   void SpaceFillingOrder();
   void ParticleState(const double *y);

@@ -165,7 +165,9 @@ PetscErrorCode Hydro::RebuildNeighbours(bool have_h) {
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode Hydro::DensityPass(const double *y) {
+// Wrapped positions, displacements and the skin test; rebuilds the lists where they no longer
+// cover the last h (the first half of every density pass, also of the active-subset one).
+PetscErrorCode Hydro::PrepareNeighbours(const double *y) {
   PetscFunctionBeginUser;
   rhs_state_valid_ = false;  // the work arrays are about to describe another state
   pair_lists_valid_ = false;
@@ -207,6 +209,14 @@ PetscErrorCode Hydro::DensityPass(const double *y) {
   }
   PetscCall(PetscLogEventEnd(ev_verlet, 0, 0, 0, 0));
   if (rebuild) PetscCall(RebuildNeighbours(h_valid_));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Hydro::DensityPass(const double *y) {
+  PetscFunctionBeginUser;
+  PetscCall(PrepareNeighbours(y));
+  const int d = box_.dim;
+  const bool par = n_ >= kMinParallel;
   PetscCall(PetscLogEventBegin(ev_density, 0, 0, 0, 0));
   for (ThreadWork &w : work_) {
     w.failed = 0;

@@ -54,8 +54,10 @@ void Hydro::BindForcePass() {
 void Hydro::ParticleState(const double *y) {
   const int d = box_.dim, bs = layout_.bs;
   const bool ideal = opts_.eos == EquationOfState::kIdealGas;
-#pragma omp parallel for schedule(static) if (n_ >= kMinParallel)
-  for (PetscInt a = 0; a < n_; ++a) {
+  const PetscInt count = pass_count();
+#pragma omp parallel for schedule(static) if (count >= kMinParallel)
+  for (PetscInt i = 0; i < count; ++i) {
+    const PetscInt a = pass_particle(i);
     const double rho = aux_.rho[a];
     double p, c;
     if (ideal) {
@@ -86,11 +88,13 @@ void Hydro::BalsaraT(const double *y) {
   const Profile profile(kernel_);
   const MinimumImage mi(box_);
   const double *xw = xw_.data();
-#pragma omp parallel if (n_ >= kMinParallel)
+  const PetscInt count = pass_count();
+#pragma omp parallel if (count >= kMinParallel)
   {
     ThreadWork &w = work_[omp_get_thread_num()];
 #pragma omp for schedule(dynamic, 64)
-    for (PetscInt a = 0; a < n_; ++a) {
+    for (PetscInt i = 0; i < count; ++i) {
+      const PetscInt a = pass_particle(i);
       const double *xa = &xw[3 * (size_t)a];
       const double *va = &y[(size_t)a * bs + layout_.v];
       const PetscInt *list = verlet_.begin(a);
@@ -238,11 +242,13 @@ void Hydro::ForcePassT(const double *y, double *f) {
   const MinimumImage mi(box_);
   const Profile profile(kernel_);
   const double *xw = xw_.data(), *inv_h = inv_h_.data();
-#pragma omp parallel if (n_ >= kMinParallel)
+  const PetscInt count = force_count();
+#pragma omp parallel if (count >= kMinParallel)
   {
     ThreadWork &w = work_[omp_get_thread_num()];
 #pragma omp for schedule(dynamic, 64)
-    for (PetscInt a = 0; a < n_; ++a) {
+    for (PetscInt i = 0; i < count; ++i) {
+      const PetscInt a = force_particle(i);
       const PetscInt *list = verlet_.begin(a);
       const size_t len = verlet_.end(a) - list;
       double *r = Room(w.list_r, len);

@@ -1,0 +1,128 @@
+// sphark/multirate.hpp — multirate integration of the SPH equations by rate class, with
+// SUNDIALS ARKODE's MRIStep (multirate infinitesimal GARK methods: Sandu 2019, SIAM J. Numer.
+// Anal. 57, 2300; the explicit tables of Chinomona & Reynolds 2021 and MIS, Knoth & Wolke 1998).
+//
+// Two classes. At the start of every slow step of length H the particles' stable steps
+// dt_a = C h_a / v_sig,a are put on power-of-two levels below H (include/sphark/rate_classes.hpp,
+// with the Saitoh & Makino 2009 limiter); level 0 is the slow class, every deeper level the fast
+// class. H = 2^levels min_a dt_a (capped by the stop time and -mr_dt_max), so the fast class runs
+// at the step of the fastest particle and the slow class 2^levels times longer. The right-hand
+// side splits by rows,
+//     y' = f_S(y) + f_F(y),  f_S = F on the slow rows (0 on the fast),  f_F = F on the fast rows,
+// each evaluated on its rows only (Hydro::RhsActive: pair work O(active x neighbours)). MRIStep
+// takes f_S as its slow function and integrates y' = f_F(y) + (slow forcing) with an inner ARKODE
+// ERK at fixed steps H / 2^levels between its slow stages: during a fast integration the slow
+// particles move along the forcing polynomial, so the fast class sees its slow neighbours at
+// interpolated (not frozen) positions, velocities and energies, and the densities of those
+// neighbours are recomputed there.
+//
+// Wake-up (Durier & Dalla Vecchia 2012, MNRAS 419, 465). After a slow step the stable steps are
+// evaluated at its end; a slow particle whose step there is below H took a step too long for it
+// (a shock reached it during the step). The step is then taken again from its start with those
+// particles and their limiter neighbours in the fast class: the step is shortened at once for
+// them, not at their next step.
+//
+// Order and conservation. The MRI-GARK coupling's order (3 for ERK33a and MIS-KW3, 4 for
+// ERK45a) holds if the inner method has at least that order; tested in tests/test_multirate.cpp.
+// Like every Runge-Kutta method applied to SPH, momentum is conserved to round-off only when
+// every stage sums the pair forces antisymmetrically; with two classes the fast rows see pair
+// forces from stages the slow rows never see, so momentum and energy are conserved to the
+// method's truncation error, not to round-off (the bound is measured in the tests).
+//
+// Error control. In SUNDIALS 6.4.1 MRIStep has no adaptive slow step (it arrived in 7.x): the
+// slow step is set here, from the CFL condition, and the inner integration is at fixed steps; the
+// tolerances are not used for the step choice.
+#pragma once
+
+#include <petscvec.h>
+#include <sundials/sundials_nvector.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "sphark/hydro.hpp"
+
+namespace sphark {
+
+// The multirate settings (the -mr_* options).
+struct MultirateOptions {
+  PetscInt levels = 2;          // -mr_levels: fast step = slow step / 2^levels
+  PetscInt limiter = 2;         // -mr_limiter: at most this many levels slower than a neighbour
+  char coupling[64] = "ARKODE_MRI_GARK_ERK33a";      // -mr_coupling: MRIStep coupling table
+  char fast_table[64] = "ARKODE_BOGACKI_SHAMPINE_4_2_3";  // -mr_fast_table: inner ERK table
+  double dt_max = 0;            // -mr_dt_max: cap of the slow step (0: none)
+  double wake_safety = 1;       // a slow particle with dt_a < wake_safety H at the step end wakes
+  PetscInt max_redo = 4;        // retries of one slow step for wake-ups
+};
+
+// Reads -mr_levels, -mr_limiter, -mr_coupling, -mr_fast_table, -mr_dt_max (listed by -help).
+PetscErrorCode MultirateOptionsFromCommandLine(MultirateOptions *opts);
+
+// Counters of a multirate run.
+struct MultirateStats {
+  std::int64_t slow_steps = 0;       // accepted slow steps
+  std::int64_t redone = 0;           // slow steps taken again after a wake-up
+  std::int64_t woken = 0;            // particles woken (counted per wake-up)
+  std::int64_t fast_steps = 0;       // inner steps (all slow steps, redone ones included)
+  std::int64_t slow_evals = 0, fast_evals = 0;  // right-hand-side evaluations per class
+  std::int64_t particle_updates = 0; // rows of F computed (sum over evaluations of active rows)
+  std::int64_t fast_particle_steps = 0;  // sum over accepted slow steps of fast-class size
+};
+
+class MultirateMRI {
+ public:
+  MultirateMRI() = default;
+  MultirateMRI(const MultirateMRI &) = delete;
+  MultirateMRI &operator=(const MultirateMRI &) = delete;
+  ~MultirateMRI();
+
+  // hydro: the physics (set up); y: the state (a sequential Vec of hydro's layout), stepped in
+  // place. The settings are fixed here.
+  PetscErrorCode Setup(Hydro *hydro, const MultirateOptions &opts, Vec y, double t0);
+
+  // Fixes the classes for the whole run instead of choosing them at every step (fast[a] true:
+  // fast class), and the slow step H (> 0). For convergence studies: the splitting must not
+  // change as H is refined.
+  void FixClasses(const std::vector<char> &fast, double H);
+
+  // One slow step (its end no later than t_stop). Returns the time reached in *t.
+  PetscErrorCode Step(double t_stop, double *t);
+  // Steps until t_stop.
+  PetscErrorCode Evolve(double t_stop);
+
+  double time() const { return t_; }
+  const MultirateStats &stats() const { return stats_; }
+  // The class of every particle in the last accepted step (1: fast).
+  const std::vector<char> &fast() const { return fast_; }
+  double last_slow_step() const { return H_; }
+
+  // Internal: the right-hand sides of MRIStep (public for the C callbacks).
+  int SlowRhs(double t, N_Vector y, N_Vector f);
+  int FastRhs(double t, N_Vector y, N_Vector f);
+
+ private:
+  PetscErrorCode Classify(const double *y, double t_stop);
+  PetscErrorCode StableSteps(const double *y);
+  PetscErrorCode RhsRows(const double *y, const std::vector<PetscInt> &rows, double *f);
+  void Free();
+
+  Hydro *hydro_ = nullptr;
+  MultirateOptions opts_;
+  Vec y_ = nullptr, y_start_ = nullptr;
+  double t_ = 0, H_ = 0;
+  void *sunctx_ = nullptr;  // SUNContext
+  N_Vector ny_ = nullptr;
+  void *inner_ = nullptr, *mri_ = nullptr, *stepper_ = nullptr;
+  bool fixed_ = false;
+  double fixed_H_ = 0;
+  std::vector<char> fast_;
+  std::vector<PetscInt> fast_rows_, slow_rows_;
+  std::vector<double> dt_;        // stable step per particle at the last classification
+  std::vector<double> dt_start_;  // the same at the start of the current step (for a redo)
+  bool dt_fresh_ = false;         // dt_ describes the current state (no F needed to classify)
+  std::vector<int> level_;
+  MultirateStats stats_;
+  PetscErrorCode error_ = 0;      // the PETSc error a callback met
+};
+
+}  // namespace sphark

@@ -1,0 +1,146 @@
+// The SPH right-hand side on an active subset (include/sphark/hydro.hpp, Hydro::RhsActive): the
+// derivatives of k active particles for individual time steps (include/sphark/rate_classes.hpp),
+// at a cost proportional to k and their neighbours, not to N.
+//
+// What an active particle's derivative needs (Price 2012, J. Comput. Phys. 231, 759, eqs. 35
+// and 38): h, rho, Omega, P and c of itself and of every b it pairs with (r_ab < h_a or
+// r_ab < h_b), which are all in its Verlet list (the lists are symmetric: list(a) holds every b
+// with r_ab < max(R_a, R_b) at the build). So the set solved is the active particles and the
+// members of their lists; each member's h is solved from y over its own list, exactly as the
+// full pass does (the Newton iterations start from the last h, so the two agree to the h
+// tolerance, not bit for bit). Nothing is taken from an earlier call but that starting guess:
+// the result is a function of y. Neighbours' densities are neither frozen nor drifted: they are
+// recomputed at the positions y gives them (in a multirate step, the slow particles' positions
+// at that stage).
+//
+// Lists: the skin test and a rebuild work on the whole particle set (a rebuild is O(N log N),
+// amortised over the calls the skin allows); the lists stay valid across classes because one
+// set of lists serves every particle.
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "sphark/hydro.hpp"
+
+namespace sphark {
+
+extern PetscLogEvent ev_density, ev_force;  // src/physics/hydro.cpp
+
+namespace {
+constexpr PetscInt kMinParallelActive = 4096;
+}  // namespace
+
+PetscErrorCode Hydro::RhsActive(const double *y, const PetscInt *active, PetscInt k, double *f,
+                                ActiveCost *cost) {
+  PetscFunctionBeginUser;
+  for (PetscInt i = 0; i < k; ++i)
+    PetscCheck(active[i] >= 0 && active[i] < n_, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+               "Active particle %" PetscInt_FMT " is not in 0..%" PetscInt_FMT, active[i], n_ - 1);
+  ++rhs_calls_;
+  // Without an h for every particle (the first call), the list radii would be unknown: one full
+  // density pass sets them.
+  if (!h_valid_) PetscCall(DensityPass(y));
+  PetscCall(PrepareNeighbours(y));
+  if ((PetscInt)active_stamp_.size() != n_) active_stamp_.assign(n_, -1);
+  const bool summation = opts_.density == DensityMethod::kSummation;
+  const int d = box_.dim;
+  ActiveCost c;
+  for (int attempt = 0;; ++attempt) {
+    // The set: the active particles, then the members of their lists, each once.
+    const PetscInt gen = ++active_generation_;
+    active_set_.clear();
+    auto join = [&](PetscInt b) {
+      if (active_stamp_[b] != gen) {
+        active_stamp_[b] = gen;
+        active_set_.push_back(b);
+      }
+    };
+    c = ActiveCost();
+    for (PetscInt i = 0; i < k; ++i) {
+      join(active[i]);
+      c.force_pairs += verlet_.end(active[i]) - verlet_.begin(active[i]);
+    }
+    for (PetscInt i = 0; i < k; ++i)
+      for (const PetscInt *b = verlet_.begin(active[i]); b != verlet_.end(active[i]); ++b) join(*b);
+    c.solved = (PetscInt)active_set_.size();
+    for (PetscInt b : active_set_) c.density_pairs += verlet_.end(b) - verlet_.begin(b);
+    // h and rho of the set.
+    PetscCall(PetscLogEventBegin(ev_density, 0, 0, 0, 0));
+    for (ThreadWork &w : work_) {
+      w.failed = 0;
+      w.uncovered = false;
+    }
+    const PetscInt ns = c.solved;
+#pragma omp parallel if (ns >= kMinParallelActive)
+    {
+      const int t = omp_get_thread_num();
+      ThreadWork &w = work_[t];
+#pragma omp for schedule(dynamic, 32)
+      for (PetscInt i = 0; i < ns; ++i) {
+        const PetscInt a = active_set_[i];
+        if (summation) {
+          if (!w.failed && (this->*solve_)(a, t, aux_.h[a])) w.failed = 2;
+        } else {
+          const double rho = y[(size_t)a * layout_.bs + layout_.rho];
+          const double h = eta_ * std::pow(mass_[a] / rho, 1.0 / d);
+          aux_.rho[a] = rho;
+          aux_.h[a] = h;
+          aux_.omega[a] = 1;
+          if (!(rho > 0) || !std::isfinite(h)) {
+            w.failed = 3;
+            w.failed_particle = a;
+          } else if (!(h < verlet_.Coverage(a, disp_[a], d_max_))) {
+            w.uncovered = true;
+          }
+        }
+      }
+    }
+    PetscCall(PetscLogEventEnd(ev_density, 0, 0, 0, 0));
+    bool uncovered = false;
+    for (const ThreadWork &w : work_) {
+      PetscCheck(w.failed != 1, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
+                 "No smoothing length for %s", DiagnoseSmoothingLength(w.failed_particle).c_str());
+      PetscCheck(w.failed != 2, PETSC_COMM_SELF, PETSC_ERR_LIB, "The neighbour search failed");
+      PetscCheck(w.failed != 3, PETSC_COMM_SELF, PETSC_ERR_FP,
+                 "Particle %" PetscInt_FMT " has density %g: the integration has gone unstable",
+                 w.failed_particle, aux_.rho[w.failed_particle]);
+      uncovered = uncovered || w.uncovered;
+    }
+    if (!uncovered) break;
+    // Some h outgrew its list: new lists, and the set again from them (its pairs may differ).
+    PetscCheck(attempt < 2, PETSC_COMM_SELF, PETSC_ERR_PLIB,
+               "The neighbour lists of the active set do not cover its smoothing lengths");
+    PetscCall(RebuildNeighbours(true));
+  }
+  // Equation of state and switches on the set, forces on the active particles.
+  struct Restore {
+    const PetscInt **pass, **force;
+    ~Restore() { *pass = *force = nullptr; }
+  } restore{&pass_set_, &force_set_};
+  pass_set_ = active_set_.data();
+  pass_n_ = c.solved;
+  ParticleState(y);
+  for (PetscInt a : active_set_)
+    PetscCheck(aux_.pressure[a] >= 0 && std::isfinite(aux_.pressure[a]), PETSC_COMM_SELF,
+               PETSC_ERR_FP,
+               "Particle %" PetscInt_FMT " has pressure %g (internal energy %g): the integration "
+               "has gone unstable or the input is bad",
+               a, aux_.pressure[a], energy_[a]);
+  PetscCall(PetscLogEventBegin(ev_force, 0, 0, 0, 0));
+  if (opts_.static_medium) {
+    for (PetscInt i = 0; i < k; ++i) {
+      std::fill(f + (size_t)active[i] * layout_.bs, f + (size_t)(active[i] + 1) * layout_.bs, 0.0);
+      aux_.v_sig[active[i]] = 2 * aux_.sound_speed[active[i]];
+    }
+  } else {
+    force_set_ = active;
+    force_n_ = k;
+    (this->*force_)(y, f);
+  }
+  PetscCall(PetscLogEventEnd(ev_force, 0, 0, 0, 0));
+  if (cost) *cost = c;
+  PetscFunctionReturn(0);
+}
+
+}  // namespace sphark

@@ -1,0 +1,225 @@
+// Individual time steps, the parts below the integrator:
+//  * power-of-two levels from stable steps, the Saitoh & Makino (2009) limiter and the Durier &
+//    Dalla Vecchia (2012) wake-up (include/sphark/rate_classes.hpp);
+//  * F on an active subset (Hydro::RhsActive) equals the full F on its rows, leaves the other
+//    rows alone, and costs pair evaluations in proportion to the active particles and their
+//    neighbours, independent of N.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include "sphark/hydro.hpp"
+#include "sphark/rate_classes.hpp"
+
+using namespace sphark;
+
+namespace {
+
+// Rows of a chain 0 - 1 - ... - (n-1): each particle lists its right neighbour.
+struct Chain {
+  std::vector<PetscInt> offset, index;
+  explicit Chain(PetscInt n) {
+    offset.push_back(0);
+    for (PetscInt a = 0; a < n; ++a) {
+      if (a + 1 < n) index.push_back(a + 1);
+      offset.push_back((PetscInt)index.size());
+    }
+  }
+  NeighbourRows rows() const { return {offset.data(), index.data()}; }
+};
+
+}  // namespace
+
+TEST(RateClasses, LevelIsTheLongestPowerOfTwoStepNotAboveTheStableStep) {
+  EXPECT_EQ(LevelOfStep(1.0, 1.0, 10), 0);
+  EXPECT_EQ(LevelOfStep(3.0, 1.0, 10), 0);
+  EXPECT_EQ(LevelOfStep(0.5, 1.0, 10), 1);
+  EXPECT_EQ(LevelOfStep(0.4999, 1.0, 10), 2);
+  EXPECT_EQ(LevelOfStep(0.25, 1.0, 10), 2);
+  EXPECT_EQ(LevelOfStep(0.3, 1.0, 10), 2);
+  EXPECT_EQ(LevelOfStep(1e-9, 1.0, 10), 10);
+  EXPECT_EQ(LevelOfStep(0.0, 1.0, 10), 10);
+  EXPECT_EQ(LevelOfStep(NAN, 1.0, 10), 10);
+  // The property, over many steps: dt0 / 2^L <= dt < dt0 / 2^(L-1).
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-12, 0.5);
+  for (int i = 0; i < 1000; ++i) {
+    const double dt = std::pow(2.0, u(rng));
+    const int L = LevelOfStep(dt, 1.0, 20);
+    EXPECT_LE(std::ldexp(1.0, -L), dt);
+    if (L > 0) EXPECT_GT(std::ldexp(1.0, -(L - 1)), dt);
+  }
+  const double dt[3] = {1.0, 0.1, 1e-9};
+  int level[3];
+  EXPECT_EQ(AssignLevels(dt, 3, 1.0, 8, level), 1) << "1e-9 is below the deepest level's step";
+  EXPECT_EQ(level[0], 0);
+  EXPECT_EQ(level[1], 4);
+  EXPECT_EQ(level[2], 8);
+}
+
+TEST(RateClasses, LimiterKeepsNeighboursWithinTwoLevels) {
+  const PetscInt n = 10;
+  Chain chain(n);
+  std::vector<int> level(n, 0);
+  level[4] = 9;
+  const PetscInt raised = LimitLevels(n, chain.rows(), 2, level.data());
+  // 9 at particle 4, falling by 2 per neighbour on either side, never below the original 0.
+  const std::vector<int> expected = {1, 3, 5, 7, 9, 7, 5, 3, 1, 0};
+  EXPECT_EQ(level, expected);
+  EXPECT_EQ(raised, 8);
+  // Already limited levels are left alone.
+  EXPECT_EQ(LimitLevels(n, chain.rows(), 2, level.data()), 0);
+  EXPECT_EQ(level, expected);
+}
+
+TEST(RateClasses, WakeUpShortensAColdStepAtOnce) {
+  // Two particles on a 6-level time line (base step 64 ticks). Particle 0 is cold: level 0, its
+  // step [0, 64). Particle 1, its neighbour, is due at tick 16 and its new level is 5 (2 ticks).
+  const int max_level = 6;
+  std::vector<PetscInt> offset = {0, 1, 1}, index = {1};
+  int level[2] = {0, 5};
+  std::int64_t end[2] = {64, 16};
+  bool due[2] = {false, true};
+  const auto woken = WakeUp(2, {offset.data(), index.data()}, 2, max_level, 16, due, level, end);
+  ASSERT_EQ(woken.size(), 1u);
+  EXPECT_EQ(woken[0], 0);
+  EXPECT_EQ(level[0], 3) << "at most 2 levels slower than the neighbour";
+  EXPECT_EQ(end[0], 24) << "the next tick of level 3's grid (8 ticks) after tick 16";
+  EXPECT_EQ(level[1], 5);
+  EXPECT_EQ(end[1], 16) << "a due particle is not woken";
+  // A neighbour within 2 levels wakes nobody.
+  level[0] = 3;
+  end[0] = 24;
+  EXPECT_TRUE(WakeUp(2, {offset.data(), index.data()}, 2, max_level, 16, due, level, end).empty());
+  EXPECT_EQ(end[0], 24);
+  // Without the limiter's demand (max_diff 6) the cold particle would sleep on.
+  level[0] = 0;
+  end[0] = 64;
+  EXPECT_TRUE(WakeUp(2, {offset.data(), index.data()}, 6, max_level, 16, due, level, end).empty());
+  EXPECT_EQ(end[0], 64);
+}
+
+namespace {
+
+// A jittered periodic lattice of side^3 particles at spacing 1/16, moving, with varied energy.
+struct Lattice {
+  Box box;
+  StateLayout layout;
+  std::vector<double> mass, y;
+  Lattice(int side, unsigned seed) {
+    const double dx = 1.0 / 16;
+    box.dim = 3;
+    for (int k = 0; k < 3; ++k) {
+      box.lo[k] = 0;
+      box.len[k] = side * dx;
+      box.periodic[k] = true;
+    }
+    layout = StateLayout::Make(3, false, true);
+    const PetscInt n = (PetscInt)side * side * side;
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(-0.5, 0.5);
+    mass.assign(n, dx * dx * dx);
+    y.assign(n * layout.bs, 0);
+    for (PetscInt a = 0; a < n; ++a) {
+      PetscInt rest = a;
+      double *ya = &y[a * layout.bs];
+      for (int k = 0; k < 3; ++k, rest /= side) {
+        ya[layout.r + k] = (rest % side + 0.5 + 0.2 * u(rng)) * dx;
+        ya[layout.v + k] = 0.1 * u(rng);
+      }
+      ya[layout.e] = 1 + 0.5 * u(rng);
+    }
+  }
+  // The k particles nearest the lattice point (0.3, 0.3, 0.3) (the same local set at any side).
+  std::vector<PetscInt> Cluster(int side, int k) const {
+    std::vector<PetscInt> out;
+    const int c = (int)(0.3 * 16), w = (int)std::ceil(std::cbrt((double)k));
+    for (int i = 0; i < w && (int)out.size() < k; ++i)
+      for (int j = 0; j < w && (int)out.size() < k; ++j)
+        for (int l = 0; l < w && (int)out.size() < k; ++l)
+          out.push_back((PetscInt)(c + i) + side * ((c + j) + (PetscInt)side * (c + l)));
+    return out;
+  }
+};
+
+HydroOptions Physics() {
+  HydroOptions o;
+  o.gamma = 1.4;
+  o.av_switch = ViscositySwitch::kBalsara;
+  return o;
+}
+
+}  // namespace
+
+TEST(RhsActive, EqualsFullRhsOnItsRowsAndLeavesTheOthers) {
+  Lattice p(12, 5);
+  const PetscInt n = (PetscInt)p.mass.size(), bs = p.layout.bs;
+  Hydro full, part;
+  ASSERT_EQ(full.Setup(Physics(), p.box, p.mass, p.layout), 0);
+  ASSERT_EQ(part.Setup(Physics(), p.box, p.mass, p.layout), 0);
+  std::vector<double> f(p.y.size()), g(p.y.size(), 12345.0);
+  // Scattered active particles, with a previous state in between (the h guesses differ).
+  std::vector<PetscInt> active;
+  for (PetscInt a = 7; a < n; a += 37) active.push_back(a);
+  std::vector<double> other = p.y;
+  for (PetscInt a = 0; a < n; ++a) other[a * bs + p.layout.e] *= 1.3;
+  ASSERT_EQ(part.Rhs(other.data(), f.data()), 0);
+  ASSERT_EQ(full.Rhs(p.y.data(), f.data()), 0);
+  ASSERT_EQ(part.RhsActive(p.y.data(), active.data(), (PetscInt)active.size(), g.data()), 0);
+  std::vector<char> is_active(n, 0);
+  for (PetscInt a : active) is_active[a] = 1;
+  double scale = 0, worst = 0;
+  for (double v : f) scale = std::max(scale, std::fabs(v));
+  for (PetscInt a = 0; a < n; ++a)
+    for (PetscInt j = 0; j < bs; ++j) {
+      if (is_active[a])
+        worst = std::max(worst, std::fabs(g[a * bs + j] - f[a * bs + j]));
+      else
+        ASSERT_EQ(g[a * bs + j], 12345.0) << "row " << a << " is not active";
+    }
+  // h converged to 1e-13 from other starting guesses: agreement to 1e-10 of the largest rate.
+  EXPECT_LT(worst, 1e-10 * scale);
+  std::printf("active rows: largest difference %.3g of the largest rate %.3g\n", worst, scale);
+  for (PetscInt a : active)
+    EXPECT_NEAR(part.last().v_sig[a], full.last().v_sig[a], 1e-10 * full.last().v_sig[a]);
+}
+
+TEST(RhsActive, PairWorkIsProportionalToActiveParticlesNotToN) {
+  const int k = 27;
+  Hydro::ActiveCost cost[2];
+  PetscInt entries[2], n[2];
+  for (int i = 0; i < 2; ++i) {
+    const int side = i == 0 ? 16 : 24;
+    Lattice p(side, 7 + i);
+    n[i] = (PetscInt)p.mass.size();
+    Hydro hydro;
+    ASSERT_EQ(hydro.Setup(Physics(), p.box, p.mass, p.layout), 0);
+    std::vector<double> f(p.y.size());
+    ASSERT_EQ(hydro.Rhs(p.y.data(), f.data()), 0);  // lists built for this state
+    const auto cluster = p.Cluster(side, k);
+    ASSERT_EQ(hydro.RhsActive(p.y.data(), cluster.data(), k, f.data(), &cost[i]), 0);
+    // The same count for every particle active: what the whole F visits.
+    std::vector<PetscInt> all(n[i]);
+    for (PetscInt a = 0; a < n[i]; ++a) all[a] = a;
+    Hydro::ActiveCost full;
+    ASSERT_EQ(hydro.RhsActive(p.y.data(), all.data(), n[i], f.data(), &full), 0);
+    EXPECT_EQ(full.solved, n[i]);
+    entries[i] = full.force_pairs + full.density_pairs;
+    const double per_particle = (double)full.force_pairs / n[i];  // list entries per particle
+    // The force pass: the k lists; the h solves: the k particles and their list members.
+    std::printf("N %d: k %d, solved %d, density pairs %d, force pairs %d; full F %d\n",
+                (int)n[i], k, (int)cost[i].solved, (int)cost[i].density_pairs,
+                (int)cost[i].force_pairs, (int)entries[i]);
+    EXPECT_LE(cost[i].force_pairs, 1.3 * k * per_particle) << "side " << side;
+    EXPECT_LE(cost[i].solved, k + cost[i].force_pairs);
+    EXPECT_LE(cost[i].density_pairs, 1.3 * cost[i].solved * per_particle) << "side " << side;
+  }
+  // Work independent of N: 3.4 times the particles, the same pair counts within the jitter.
+  EXPECT_NEAR((double)cost[1].force_pairs / cost[0].force_pairs, 1.0, 0.1);
+  EXPECT_NEAR((double)cost[1].density_pairs / cost[0].density_pairs, 1.0, 0.1);
+  // ... and a small fraction of the full F's.
+  EXPECT_LT(cost[1].density_pairs + cost[1].force_pairs, 0.05 * entries[1]);
+}
