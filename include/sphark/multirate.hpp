@@ -5,13 +5,15 @@
 // Two classes. At the start of every slow step of length H the particles' stable steps
 // dt_a = C h_a / v_sig,a are put on power-of-two levels below H (include/sphark/rate_classes.hpp,
 // with the Saitoh & Makino 2009 limiter); level 0 is the slow class, every deeper level the fast
-// class. H = 2^levels min_a dt_a (capped by the stop time and -mr_dt_max), so the fast class runs
-// at the step of the fastest particle and the slow class 2^levels times longer. The right-hand
+// class. H = 2^j min_a dt_a (capped by the stop time and -mr_dt_max), so the fast class runs
+// at the step of the fastest particle and the slow class 2^j times longer; j <= -mr_levels is
+// chosen at every step by the least estimated cost per unit time, (N_slow + 2 x 2^j N_fast) / H
+// (a fast row counted twice for its neighbours' h solves), j = 0 being one class. The right-hand
 // side splits by rows,
 //     y' = f_S(y) + f_F(y),  f_S = F on the slow rows (0 on the fast),  f_F = F on the fast rows,
 // each evaluated on its rows only (Hydro::RhsActive: pair work O(active x neighbours)). MRIStep
 // takes f_S as its slow function and integrates y' = f_F(y) + (slow forcing) with an inner ARKODE
-// ERK at fixed steps H / 2^levels between its slow stages: during a fast integration the slow
+// ERK at fixed steps H / 2^j between its slow stages: during a fast integration the slow
 // particles move along the forcing polynomial, so the fast class sees its slow neighbours at
 // interpolated (not frozen) positions, velocities and energies, and the densities of those
 // neighbours are recomputed there.
@@ -37,6 +39,7 @@
 #include <petscvec.h>
 #include <sundials/sundials_nvector.h>
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -46,12 +49,12 @@ namespace sphark {
 
 // The multirate settings (the -mr_* options).
 struct MultirateOptions {
-  PetscInt levels = 2;          // -mr_levels: fast step = slow step / 2^levels
+  PetscInt levels = 2;          // -mr_levels: fast step >= slow step / 2^levels
   PetscInt limiter = 2;         // -mr_limiter: at most this many levels slower than a neighbour
   char coupling[64] = "ARKODE_MRI_GARK_ERK33a";      // -mr_coupling: MRIStep coupling table
   char fast_table[64] = "ARKODE_BOGACKI_SHAMPINE_4_2_3";  // -mr_fast_table: inner ERK table
   double dt_max = 0;            // -mr_dt_max: cap of the slow step (0: none)
-  double wake_safety = 1;       // a slow particle with dt_a < wake_safety H at the step end wakes
+  double wake_safety = 0.5;     // -mr_wake: a slow particle with dt_a < wake H at the step end wakes
   PetscInt max_redo = 4;        // retries of one slow step for wake-ups
 };
 
@@ -95,6 +98,12 @@ class MultirateMRI {
   // The class of every particle in the last accepted step (1: fast).
   const std::vector<char> &fast() const { return fast_; }
   double last_slow_step() const { return H_; }
+  // The stable step of every particle at the end of the last accepted step (classes chosen
+  // from the stable steps only; empty with FixClasses), and the step particle a took in it.
+  const std::vector<double> &stable_steps() const { return dt_; }
+  double particle_step(PetscInt a) const { return fast_[a] ? std::ldexp(H_, -ratio_) : H_; }
+  // log2 of the last step's ratio of slow to fast step (0: one class).
+  int last_ratio() const { return ratio_; }
 
   // Internal: the right-hand sides of MRIStep (public for the C callbacks).
   int SlowRhs(double t, N_Vector y, N_Vector f);
@@ -110,6 +119,7 @@ class MultirateMRI {
   MultirateOptions opts_;
   Vec y_ = nullptr, y_start_ = nullptr;
   double t_ = 0, H_ = 0;
+  int ratio_ = 0;                 // this step's fast step is H / 2^ratio_
   void *sunctx_ = nullptr;  // SUNContext
   N_Vector ny_ = nullptr;
   void *inner_ = nullptr, *mri_ = nullptr, *stepper_ = nullptr;

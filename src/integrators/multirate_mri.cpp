@@ -18,7 +18,12 @@ namespace sphark {
 
 namespace {
 
-MPI_Comm self_comm = MPI_COMM_SELF;  // SUNContext_Create keeps a pointer to the communicator
+MPI_Comm self_comm = MPI_COMM_SELF;
+
+// Relative cost of a fast row: the h solves of its neighbours come with it (measured in
+// tests/test_rate_classes.cpp: a compact active set of 27 visits 6 times the pairs of its rows
+// alone; large sets far less). 2 is a middle value for the compact fast regions of blasts.
+constexpr double kFastWeight = 2;  // SUNContext_Create keeps a pointer to the communicator
 
 int SlowCallback(realtype t, N_Vector y, N_Vector f, void *ctx) {
   return static_cast<MultirateMRI *>(ctx)->SlowRhs(t, y, f);
@@ -40,16 +45,19 @@ PetscErrorCode Flag(int flag, const char *what) {
 PetscErrorCode MultirateOptionsFromCommandLine(MultirateOptions *o) {
   PetscFunctionBeginUser;
   PetscOptionsBegin(PETSC_COMM_WORLD, nullptr, "Multirate integration by rate class (-sph_multirate mri)", nullptr);
-  PetscCall(PetscOptionsInt("-mr_levels", "Fast step = slow step / 2^levels", nullptr, o->levels, &o->levels, nullptr));
+  PetscCall(PetscOptionsInt("-mr_levels", "Largest ratio of slow to fast step, as a power of 2 (the ratio of each step is chosen by a cost estimate)", nullptr, o->levels, &o->levels, nullptr));
   PetscCall(PetscOptionsInt("-mr_limiter", "Time-step limiter: at most this many levels slower than any neighbour", nullptr, o->limiter, &o->limiter, nullptr));
   PetscCall(PetscOptionsString("-mr_coupling", "MRIStep coupling table (ARKODE_MRI_GARK_ERK33a, ARKODE_MIS_KW3, ARKODE_MRI_GARK_ERK45a)", nullptr, o->coupling, o->coupling, sizeof(o->coupling), nullptr));
   PetscCall(PetscOptionsString("-mr_fast_table", "ERK table of the fast (inner) integration", nullptr, o->fast_table, o->fast_table, sizeof(o->fast_table), nullptr));
+  PetscCall(PetscOptionsReal("-mr_wake", "Wake-up: a slow step is taken again when a slow particle's stable step at its end is below this times the step", nullptr, o->wake_safety, &o->wake_safety, nullptr));
   PetscCall(PetscOptionsReal("-mr_dt_max", "Largest slow step (0: no cap)", nullptr, o->dt_max, &o->dt_max, nullptr));
   PetscOptionsEnd();
   PetscCheck(o->levels >= 1 && o->levels <= 20, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
              "-mr_levels %" PetscInt_FMT " is out of range: give 1 to 20", o->levels);
   PetscCheck(o->limiter >= 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
              "-mr_limiter %" PetscInt_FMT " is negative: give 0 or more levels", o->limiter);
+  PetscCheck(o->wake_safety > 0 && o->wake_safety <= 1, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
+             "-mr_wake %g is out of range: give a fraction in (0, 1]", o->wake_safety);
   PetscCheck(o->dt_max >= 0 && std::isfinite(o->dt_max), PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
              "-mr_dt_max %g: give a finite step >= 0", o->dt_max);
   MRIStepCoupling c = MRIStepCoupling_LoadTableByName(o->coupling);
@@ -199,13 +207,29 @@ PetscErrorCode MultirateMRI::Classify(const double *y, double t_stop) {
     const double dt_min = *std::min_element(dt_.begin(), dt_.end());
     PetscCheck(dt_min > 0 && std::isfinite(dt_min), PETSC_COMM_SELF, PETSC_ERR_FP,
                "The stable step is %g: the integration has gone unstable", dt_min);
-    H_ = std::ldexp(dt_min, L);
-    if (opts_.dt_max > 0) H_ = std::min(H_, opts_.dt_max);
-    H_ = std::min(H_, t_stop - t_);
-    AssignLevels(dt_.data(), n, H_, L, level_.data());
+    // The ratio 2^j (j <= levels) of least estimated cost per unit time: the slow step
+    // H_j = 2^j dt_min, the fast class the particles with dt_a < H_j, each fast row weighted
+    // kFastWeight (its neighbours' h solves) and evaluated 2^j times as often.
+    std::vector<double> sorted = dt_;
+    std::sort(sorted.begin(), sorted.end());
+    double best = INFINITY;
+    ratio_ = 0;
+    for (int j = 0; j <= L; ++j) {
+      double H = std::ldexp(dt_min, j);
+      if (opts_.dt_max > 0) H = std::min(H, opts_.dt_max);
+      H = std::min(H, t_stop - t_);
+      const double nfast = (double)(std::lower_bound(sorted.begin(), sorted.end(), H) - sorted.begin());
+      const double cost = ((n - nfast) + kFastWeight * nfast * std::ldexp(1.0, j)) / H;
+      if (cost < best * (1 - 1e-9)) {
+        best = cost;
+        ratio_ = j;
+        H_ = H;
+      }
+    }
+    AssignLevels(dt_.data(), n, H_, ratio_, level_.data());
     // Particles woken in a redo of this step stay fast.
     for (PetscInt a = 0; a < n; ++a)
-      if (fast_[a] == 2) level_[a] = L;
+      if (fast_[a] == 2) level_[a] = std::max(ratio_, 1);
     const NeighbourList &rows = hydro_->scatter();
     LimitLevels(n, {rows.offset.data(), rows.index.data()}, (int)opts_.limiter, level_.data());
     for (PetscInt a = 0; a < n; ++a) fast_[a] = fast_[a] == 2 ? 2 : (level_[a] > 0);
@@ -229,7 +253,10 @@ PetscErrorCode MultirateMRI::Step(double t_stop, double *t_out) {
       PetscCall(Classify(y, t_stop));
       PetscCall(VecRestoreArrayRead(y_, &y));
     }
-    const double h_fast = std::ldexp(H_, -(int)opts_.levels);
+    // Woken particles need a fast class below the slow step.
+    if (!fixed_ && ratio_ == 0 && !fast_rows_.empty()) ratio_ = 1;
+    if (fixed_) ratio_ = (int)opts_.levels;
+    const double h_fast = std::ldexp(H_, -ratio_);
     PetscCall(Flag(MRIStepReset(mri_, t_, ny_), "MRIStepReset"));
     PetscCall(Flag(MRIStepSetFixedStep(mri_, H_), "MRIStepSetFixedStep"));
     PetscCall(Flag(ARKStepSetFixedStep(inner_, h_fast), "ARKStepSetFixedStep"));
