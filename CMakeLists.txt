@@ -14,6 +14,11 @@ option(SPHARK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SPHARK_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
 option(SPHARK_NATIVE "Compile for this machine's CPU (-march=native)" OFF)
 option(SPHARK_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang)" OFF)
+option(SPHARK_PYTHON_BINDINGS "Build the Python module (pybind11, petsc4py)" ON)
+# BUILD_SHARED_LIBS (CMake's own option, default OFF): libsphark.so instead of libsphark.a.
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
 
 # --- Dependencies (Debian 12 packages; see README) ---------------------------
 # MPI first: the imported SUNDIALS::nvecpetsc target links MPI::MPI_C.
@@ -41,18 +46,25 @@ file(GLOB_RECURSE SPHARK_LIB_SOURCES CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/src/io/*.cpp
      ${PROJECT_SOURCE_DIR}/src/scenes/*.cpp
      ${PROJECT_SOURCE_DIR}/src/util/*.cpp)
+configure_file(${PROJECT_SOURCE_DIR}/cmake/version.hpp.in
+               ${PROJECT_BINARY_DIR}/include/sphark/version.hpp @ONLY)
 add_library(sphark ${SPHARK_LIB_SOURCES})
+add_library(sphark::sphark ALIAS sphark)
+target_compile_features(sphark PUBLIC cxx_std_20)  # the headers are C++20 (programs too)
+# Position-independent also when static, so that shared objects (the Python module, a user's
+# plug-in) can link it.
+set_target_properties(sphark PROPERTIES POSITION_INDEPENDENT_CODE ON VERSION ${PROJECT_VERSION}
+                      SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 target_include_directories(sphark
   PUBLIC  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+          $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_include_directories(sphark SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
-target_compile_definitions(sphark PUBLIC ${HDF5_C_DEFINITIONS}
-  SPHARK_VERSION="${PROJECT_VERSION}")
 target_link_libraries(sphark PUBLIC
   PkgConfig::PETSC
   SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecpetsc SUNDIALS::sunnonlinsolfixedpoint
   SUNDIALS::sunlinsolspgmr
-  Eigen3::Eigen ${HDF5_C_LIBRARIES} MPI::MPI_CXX MPI::MPI_C OpenMP::OpenMP_CXX)
+  Eigen3::Eigen HDF5::HDF5 MPI::MPI_CXX MPI::MPI_C OpenMP::OpenMP_CXX)
 # -ffp-contract=off: no fused multiply-adds behind the code's back (GCC contracts a * b + c in
 # C++ even in ISO mode once FMA is available, e.g. with SPHARK_NATIVE); the exactness arguments
 # of the neighbour search rely on every operation being rounded as written.
@@ -75,7 +87,56 @@ add_executable(sphark_app ${SPHARK_APP_SOURCES})
 set_target_properties(sphark_app PROPERTIES OUTPUT_NAME sphark)
 target_include_directories(sphark_app PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(sphark_app PRIVATE sphark)
+set_target_properties(sphark_app PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 target_compile_options(sphark_app PRIVATE -Wall -Wextra -Wpedantic)
+
+# --- Install: the library, its headers, the program, the CMake package and sphark.pc ------
+install(TARGETS sphark EXPORT spharkTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS sphark_app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/sphark ${PROJECT_BINARY_DIR}/include/sphark
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/options DESTINATION ${CMAKE_INSTALL_DATADIR}/sphark)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/examples/embed ${PROJECT_SOURCE_DIR}/examples/python
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/sphark/examples)
+set(SPHARK_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/sphark)
+install(EXPORT spharkTargets NAMESPACE sphark:: DESTINATION ${SPHARK_CMAKE_DIR})
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/spharkConfig.cmake.in
+                              ${PROJECT_BINARY_DIR}/spharkConfig.cmake
+                              INSTALL_DESTINATION ${SPHARK_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/spharkConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/spharkConfig.cmake ${PROJECT_BINARY_DIR}/spharkConfigVersion.cmake
+        DESTINATION ${SPHARK_CMAKE_DIR})
+# sphark.pc, relocatable (the prefix is found from the file's own folder, so that
+# `cmake --install build --prefix P` gives a working P/lib/pkgconfig/sphark.pc). PETSc and MPI
+# come through their own .pc files; SUNDIALS (which has none), HDF5 and OpenMP as flags: in Libs
+# for the static library, in Libs.private for the shared one.
+file(RELATIVE_PATH SPHARK_PC_UP /${CMAKE_INSTALL_LIBDIR}/pkgconfig /)
+get_filename_component(SPHARK_SUNDIALS_LIBDIR "${SUNDIALS_DIR}/../.." ABSOLUTE)
+set(SPHARK_PC_DEPS "-L${SPHARK_SUNDIALS_LIBDIR}")
+foreach(lib arkode cvode nvecpetsc sunnonlinsolfixedpoint sunlinsolspgmr)
+  string(APPEND SPHARK_PC_DEPS " -lsundials_${lib}")
+endforeach()
+foreach(lib ${HDF5_C_LIBRARIES})
+  string(APPEND SPHARK_PC_DEPS " ${lib}")
+endforeach()
+string(APPEND SPHARK_PC_DEPS " ${OpenMP_CXX_FLAGS}")
+set(SPHARK_PC_CFLAGS "${OpenMP_CXX_FLAGS}")
+if(SPHARK_NATIVE)
+  string(APPEND SPHARK_PC_CFLAGS " -march=native")
+endif()
+if(BUILD_SHARED_LIBS)
+  set(SPHARK_PC_LIBS "")
+  set(SPHARK_PC_LIBS_PRIVATE "${SPHARK_PC_DEPS}")
+else()
+  set(SPHARK_PC_LIBS "${SPHARK_PC_DEPS}")
+  set(SPHARK_PC_LIBS_PRIVATE "")
+endif()
+configure_file(${PROJECT_SOURCE_DIR}/cmake/sphark.pc.in ${PROJECT_BINARY_DIR}/sphark.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/sphark.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
 # Plot scripts and tests use Debian's python3 (matplotlib, h5py, yt come from apt).
 find_program(SPHARK_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)

@@ -22,10 +22,16 @@
 
 #include <vector>
 
+// The names of the two TS types, for TSSetType(ts, TSARKODE) and -ts_type arkode|cvode (PETSc's
+// own TSSUNDIALS, "sundials", is absent from Debian's PETSc and is not these).
+#define TSARKODE "arkode"
+#define TSCVODE "cvode"
+
 namespace sphark {
 
-// Registers the TS types "arkode" and "cvode" with TSRegister (idempotent; call after
-// PetscInitialize, before TSSetType/TSSetFromOptions names them).
+// Registers the TS types "arkode" and "cvode" with TSRegister, for any PETSc program (no SPH
+// needed): call once after PetscInitialize, before TSSetType/TSSetFromOptions names them.
+// Repeated calls are harmless. Documented in docs/ts-types.md.
 PetscErrorCode RegisterTSTypes();
 
 // A step limit, e.g. the CFL condition dt <= C h / v_sig, evaluated at state Y, time t.

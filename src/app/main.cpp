@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include "sphark/startup.hpp"
+#include "sphark/version.hpp"
 
 #include <cstdio>
 #include <cstring>
@@ -38,7 +39,8 @@ void PrintUsage(FILE *out) {
   for (const Command &c : kCommands) std::fprintf(out, "  %-10s %s\n", c.name, c.summary);
   std::fprintf(out,
                "\n`sphark COMMAND -help` lists the command's options. Options are PETSc options:\n"
-               "they can also come from -options_file FILE or the PETSC_OPTIONS variable.\n");
+               "they can also come from -options_file FILE or the PETSC_OPTIONS variable.\n"
+               "`sphark --version` prints the version and those of PETSc and SUNDIALS.\n");
 }
 
 }  // namespace
@@ -54,6 +56,10 @@ int main(int argc, char **argv) {
       PrintUsage(stderr);
       return 2;
     }
+  }
+  if (argc >= 2 && (!std::strcmp(argv[1], "--version") || !std::strcmp(argv[1], "-version"))) {
+    std::printf("%s\n", sphark::VersionLine());
+    return 0;
   }
   if (!command) {
     bool help = false;

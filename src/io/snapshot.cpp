@@ -5,6 +5,7 @@
 // "<path>.tmp.<pid>" and are renamed into place only when complete.
 #include "sphark/snapshot.hpp"
 #include "sphark/particle_checks.hpp"
+#include "sphark/version.hpp"
 
 #include <hdf5.h>
 #include <petscviewerhdf5.h>
