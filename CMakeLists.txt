@@ -14,7 +14,6 @@ option(SPHARK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SPHARK_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
 option(SPHARK_NATIVE "Compile for this machine's CPU (-march=native)" OFF)
 option(SPHARK_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang)" OFF)
-option(SPHARK_PYTHON_BINDINGS "Build the Python module (pybind11, petsc4py)" ON)
 # BUILD_SHARED_LIBS (CMake's own option, default OFF): libsphark.so instead of libsphark.a.
 
 include(GNUInstallDirs)
@@ -99,7 +98,7 @@ install(TARGETS sphark_app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/sphark ${PROJECT_BINARY_DIR}/include/sphark
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/options DESTINATION ${CMAKE_INSTALL_DATADIR}/sphark)
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/examples/embed ${PROJECT_SOURCE_DIR}/examples/python
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/examples/embed
         DESTINATION ${CMAKE_INSTALL_DATADIR}/sphark/examples)
 set(SPHARK_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/sphark)
 install(EXPORT spharkTargets NAMESPACE sphark:: DESTINATION ${SPHARK_CMAKE_DIR})
@@ -115,6 +114,7 @@ install(FILES ${PROJECT_BINARY_DIR}/spharkConfig.cmake ${PROJECT_BINARY_DIR}/sph
 # come through their own .pc files; SUNDIALS (which has none), HDF5 and OpenMP as flags: in Libs
 # for the static library, in Libs.private for the shared one.
 file(RELATIVE_PATH SPHARK_PC_UP /${CMAKE_INSTALL_LIBDIR}/pkgconfig /)
+string(REGEX REPLACE "/$" "" SPHARK_PC_UP "${SPHARK_PC_UP}")
 get_filename_component(SPHARK_SUNDIALS_LIBDIR "${SUNDIALS_DIR}/../.." ABSOLUTE)
 set(SPHARK_PC_DEPS "-L${SPHARK_SUNDIALS_LIBDIR}")
 foreach(lib arkode cvode nvecpetsc sunnonlinsolfixedpoint sunlinsolspgmr)

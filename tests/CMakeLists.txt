@@ -58,3 +58,9 @@ add_test(NAME sod_reference_data
 if(TEST script_stress)
   set_tests_properties(script_stress PROPERTIES LABELS stress)
 endif()
+
+# The installed package: cmake --install into a temporary prefix, then examples/embed built
+# against it with find_package(sphark) and with pkg-config, run and checked.
+add_test(NAME install_examples
+         COMMAND ${SPHARK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/install_check.py ${PROJECT_BINARY_DIR})
+set_tests_properties(install_examples PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")

@@ -8,7 +8,7 @@
 // integrates K orbits with any TS type, prints the error against that exact solution and the
 // energy error, and exits non-zero when the error exceeds -check_tol.
 //
-//   ode_arkode -ts_type arkode -ts_rtol 1e-8 -ts_atol 1e-8
+//   ode_arkode -ts_type arkode                  (rtol = atol = 1e-10 unless -ts_rtol/-ts_atol)
 //   ode_arkode -ts_type arkode -arkode_erk_table ARKODE_DORMAND_PRINCE_7_4_5
 //   ode_arkode -ts_type cvode -cvode_max_order 8
 //   ode_arkode -ts_type rk      (PETSc's own, for comparison)
@@ -76,7 +76,7 @@ int main(int argc, char **argv) {
   PetscCall(TSSetMaxTime(ts, 2 * PETSC_PI * orbits));
   PetscCall(TSSetExactFinalTime(ts, TS_EXACTFINALTIME_MATCHSTEP));
   PetscCall(TSSetTimeStep(ts, 1e-3));
-  PetscCall(TSSetTolerances(ts, 1e-8, nullptr, 1e-8, nullptr));
+  PetscCall(TSSetTolerances(ts, 1e-10, nullptr, 1e-10, nullptr));  // -ts_rtol/-ts_atol change them
   PetscCall(TSSetMaxSteps(ts, 1000000));
   PetscCall(TSSetFromOptions(ts));
   PetscCall(TSSolve(ts, Y));
