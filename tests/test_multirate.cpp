@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "sphark/hydro.hpp"
+#include "sphark/integrators.hpp"
 #include "sphark/multirate.hpp"
 
 using namespace sphark;
@@ -285,4 +286,53 @@ TEST(Multirate, LimiterWakesColdGasBeforeTheShock) {
     }
     VecDestroy(&v);
   }
+}
+
+// The TS type "mri" takes the same slow steps as MultirateMRI itself, lands on the end time, and
+// reports its counters; without the physics it refuses to step.
+TEST(Multirate, TSTypeMriStepsLikeTheLibrary) {
+  ASSERT_EQ(RegisterTSTypes(), 0);
+  const PetscInt n = 200;
+  const Gas g = Blast(n);
+  HydroOptions o;
+  o.gamma = 1.4;
+  const double T = 0.05;
+  Hydro h1, h2;
+  ASSERT_EQ(h1.Setup(o, g.box, g.mass, g.layout), 0);
+  ASSERT_EQ(h2.Setup(o, g.box, g.mass, g.layout), 0);
+  Vec v1 = MakeVec(g.y), v2 = MakeVec(g.y);
+  MultirateOptions mo;
+  mo.levels = 3;
+  MultirateMRI mri;
+  ASSERT_EQ(mri.Setup(&h1, mo, v1, 0.0), 0);
+  ASSERT_EQ(mri.Evolve(T), 0);
+  TS ts;
+  ASSERT_EQ(TSCreate(PETSC_COMM_SELF, &ts), 0);
+  ASSERT_EQ(TSSetType(ts, "mri"), 0);
+  ASSERT_EQ(TSSetMaxTime(ts, T), 0);
+  ASSERT_EQ(TSSetMaxSteps(ts, 100000), 0);
+  ASSERT_EQ(PetscOptionsSetValue(nullptr, "-mr_levels", "3"), 0);
+  ASSERT_EQ(TSSetFromOptions(ts), 0);
+  ASSERT_EQ(PetscOptionsClearValue(nullptr, "-mr_levels"), 0);
+  ASSERT_NE(TSSolve(ts, v2), 0) << "no physics given: an error, not a crash";
+  ASSERT_EQ(SetMultirateHydro(ts, &h2), 0);
+  ASSERT_EQ(TSSetTime(ts, 0.0), 0);
+  ASSERT_EQ(TSSetStepNumber(ts, 0), 0);
+  ASSERT_EQ(TSSolve(ts, v2), 0);
+  PetscReal t;
+  PetscInt steps;
+  ASSERT_EQ(TSGetTime(ts, &t), 0);
+  ASSERT_EQ(TSGetStepNumber(ts, &steps), 0);
+  EXPECT_EQ(t, T);
+  EXPECT_EQ(steps, mri.stats().slow_steps);
+  EXPECT_EQ(Values(v1), Values(v2)) << "the same steps, bit for bit";
+  MultirateStats st;
+  PetscBool is_mri;
+  ASSERT_EQ(GetMultirateStats(ts, &st, &is_mri), 0);
+  EXPECT_TRUE(is_mri);
+  EXPECT_EQ(st.particle_updates, mri.stats().particle_updates);
+  EXPECT_GT(mri.stats().fast_particle_steps, 0) << "two classes were used";
+  TSDestroy(&ts);
+  VecDestroy(&v1);
+  VecDestroy(&v2);
 }

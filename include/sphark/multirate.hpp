@@ -36,7 +36,7 @@
 // tolerances are not used for the step choice.
 #pragma once
 
-#include <petscvec.h>
+#include <petscts.h>
 #include <sundials/sundials_nvector.h>
 
 #include <cmath>
@@ -58,8 +58,12 @@ struct MultirateOptions {
   PetscInt max_redo = 4;        // retries of one slow step for wake-ups
 };
 
-// Reads -mr_levels, -mr_limiter, -mr_coupling, -mr_fast_table, -mr_dt_max (listed by -help).
+// Reads -mr_levels, -mr_limiter, -mr_coupling, -mr_fast_table, -mr_wake, -mr_dt_max (listed by
+// -help) in their own section, or inside an open options section (a TS type's
+// setfromoptions); both check them (MultirateOptionsCheck: a one-line message per bad value).
 PetscErrorCode MultirateOptionsFromCommandLine(MultirateOptions *opts);
+PetscErrorCode MultirateOptionsRead(PetscOptionItems *PetscOptionsObject, MultirateOptions *opts);
+PetscErrorCode MultirateOptionsCheck(const MultirateOptions &opts);
 
 // Counters of a multirate run.
 struct MultirateStats {
@@ -94,6 +98,12 @@ class MultirateMRI {
   PetscErrorCode Evolve(double t_stop);
 
   double time() const { return t_; }
+  // The state was changed from outside, or the time moved (a new solve, a rollback): the next
+  // step classifies afresh at (t, the state).
+  void Restart(double t) {
+    t_ = t;
+    dt_fresh_ = false;
+  }
   const MultirateStats &stats() const { return stats_; }
   // The class of every particle in the last accepted step (1: fast).
   const std::vector<char> &fast() const { return fast_; }
@@ -134,5 +144,11 @@ class MultirateMRI {
   MultirateStats stats_;
   PetscErrorCode error_ = 0;      // the PETSc error a callback met
 };
+
+// The TS type "mri" (registered by RegisterTSTypes; src/integrators/ts_mri.cpp): one slow step
+// of MultirateMRI per TS step. SetMultirateHydro hands it the physics (a no-op for other
+// types); GetMultirateStats gives its counters (*is_mri false for other types).
+PetscErrorCode SetMultirateHydro(TS ts, Hydro *hydro);
+PetscErrorCode GetMultirateStats(TS ts, MultirateStats *stats, PetscBool *is_mri);
 
 }  // namespace sphark

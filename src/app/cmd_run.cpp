@@ -23,6 +23,7 @@
 #include "sphark/hydro_snapshot.hpp"
 #include "sphark/implicit_physics.hpp"
 #include "sphark/integrators.hpp"
+#include "sphark/multirate.hpp"
 #include "sphark/neighbour_jacobian.hpp"
 #include "sphark/particle_checks.hpp"
 #include "sphark/progress.hpp"
@@ -868,6 +869,7 @@ PetscErrorCode RunHydroChecked() {
   PetscCall(CheckUnsupportedViewers());
   PetscCall(TSSetFromOptions(c.ts));
   PetscCall(CheckTSTypeSupported(c.ts));
+  PetscCall(SetMultirateHydro(c.ts, &c.hydro));  // -ts_type mri steps the physics itself
   PetscCall(DefaultToLeapfrog(c.ts));
   {  // PETSc 3.18's basicsymplectic hands its increment, not the state, to the domain check
     PetscBool leapfrog;
@@ -1072,6 +1074,18 @@ PetscErrorCode RunHydroChecked() {
                         " F evaluations, relative energy change %.3e, wall time %.3f s\n",
                         st.steps, st.rejected, c.hydro.rhs_calls(), (e1 - e0) / std::fabs(e0),
                         end - c.start));
+  {
+    MultirateStats ms;
+    PetscBool mri;
+    PetscCall(GetMultirateStats(c.ts, &ms, &mri));
+    if (mri)
+      PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                            "Multirate: %lld particle updates, %lld slow steps (%lld redone), "
+                            "%lld fast steps, mean fast class %.1f particles\n",
+                            (long long)ms.particle_updates, (long long)ms.slow_steps,
+                            (long long)ms.redone, (long long)ms.fast_steps,
+                            ms.slow_steps ? (double)ms.fast_particle_steps / ms.slow_steps : 0.0));
+  }
   if (c.coloured_jacobian.evaluations() > 0)
     PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                           "Coloured Jacobian: %" PetscInt_FMT " evaluations, %" PetscInt_FMT

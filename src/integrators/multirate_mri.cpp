@@ -42,16 +42,29 @@ PetscErrorCode Flag(int flag, const char *what) {
 
 }  // namespace
 
-PetscErrorCode MultirateOptionsFromCommandLine(MultirateOptions *o) {
+PetscErrorCode MultirateOptionsRead(PetscOptionItems *PetscOptionsObject, MultirateOptions *o) {
   PetscFunctionBeginUser;
-  PetscOptionsBegin(PETSC_COMM_WORLD, nullptr, "Multirate integration by rate class (-sph_multirate mri)", nullptr);
   PetscCall(PetscOptionsInt("-mr_levels", "Largest ratio of slow to fast step, as a power of 2 (the ratio of each step is chosen by a cost estimate)", nullptr, o->levels, &o->levels, nullptr));
   PetscCall(PetscOptionsInt("-mr_limiter", "Time-step limiter: at most this many levels slower than any neighbour", nullptr, o->limiter, &o->limiter, nullptr));
   PetscCall(PetscOptionsString("-mr_coupling", "MRIStep coupling table (ARKODE_MRI_GARK_ERK33a, ARKODE_MIS_KW3, ARKODE_MRI_GARK_ERK45a)", nullptr, o->coupling, o->coupling, sizeof(o->coupling), nullptr));
   PetscCall(PetscOptionsString("-mr_fast_table", "ERK table of the fast (inner) integration", nullptr, o->fast_table, o->fast_table, sizeof(o->fast_table), nullptr));
   PetscCall(PetscOptionsReal("-mr_wake", "Wake-up: a slow step is taken again when a slow particle's stable step at its end is below this times the step", nullptr, o->wake_safety, &o->wake_safety, nullptr));
   PetscCall(PetscOptionsReal("-mr_dt_max", "Largest slow step (0: no cap)", nullptr, o->dt_max, &o->dt_max, nullptr));
+  PetscCall(MultirateOptionsCheck(*o));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode MultirateOptionsFromCommandLine(MultirateOptions *o) {
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(PETSC_COMM_WORLD, nullptr, "Multirate integration by rate class (-ts_type mri)", nullptr);
+  PetscCall(MultirateOptionsRead(PetscOptionsObject, o));
   PetscOptionsEnd();
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode MultirateOptionsCheck(const MultirateOptions &opts) {
+  const MultirateOptions *o = &opts;
+  PetscFunctionBeginUser;
   PetscCheck(o->levels >= 1 && o->levels <= 20, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
              "-mr_levels %" PetscInt_FMT " is out of range: give 1 to 20", o->levels);
   PetscCheck(o->limiter >= 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,

@@ -194,6 +194,7 @@ PetscErrorCode RegisterTSTypes() {
   // TSRegister replaces an existing entry of the same name, so repeated calls are harmless.
   PetscCall(TSRegister(internal::kTSARKode, internal::TSCreate_ARKode));
   PetscCall(TSRegister(internal::kTSCVode, internal::TSCreate_CVode));
+  PetscCall(TSRegister("mri", internal::TSCreate_Mri));
   PetscFunctionReturn(0);
 }
 

@@ -125,6 +125,7 @@ void CopyFlagName(char *malloced, char *buf, size_t len);
 // The type constructors registered by RegisterTSTypes.
 PetscErrorCode TSCreate_ARKode(TS ts);
 PetscErrorCode TSCreate_CVode(TS ts);
+PetscErrorCode TSCreate_Mri(TS ts);  // src/integrators/ts_mri.cpp
 
 // Checks the return flag of a SUNDIALS call (negative: error), adding SUNDIALS' message.
 #define SPHARK_SUNCHECK(ts, call)                                                    \

@@ -1,0 +1,117 @@
+#!/usr/bin/python3
+"""Multirate benchmark: individual time steps by rate class (-ts_type mri, docs/multirate.md)
+against the single-rate default (-ts_type arkode) on blast problems where most of the gas is
+cold, with SWIFT's figures on the same Sedov problem as reference constants.
+
+Cases (by default only the first; --all runs every one, --threads sets OMP_NUM_THREADS):
+  sedov32   Sedov 3-D, 32^3 particles, gamma = 1.4, t = 0.05 (options/sedov3d.opts)
+  sedov48   the same at 48^3
+  noh3d     Noh 3-D (options/noh3d.opts)
+For each: wall time, particle updates (arkode: F evaluations x N; mri: rows of F computed,
+the per-step classifications included), slow steps, redone steps, mean fast class, the scene's
+L1 error against the exact solution where it has one, and the relative energy change. Each
+case runs single-rate and multirate one after the other on the same machine state; quote the
+ratios, not the wall times, when others share the machine. Writes multirate.csv in OUTDIR.
+
+Not built: the shock-cloud ("blob") case and the KDK time-bin baseline (docs/multirate.md).
+
+Usage: bench/multirate.py [--all] [--threads N] [EXE] [OUTDIR]   (from the repository root)
+"""
+import csv
+import os
+import re
+import subprocess
+import sys
+import tempfile
+
+# SWIFT 0.9 on the same Sedov 3-D problem (32^3 lattice in a periodic unit box, E = 1,
+# rho0 = 1, P0 = 1e-6, gamma = 1.4, t = 0.05, 48 neighbours), on this project's machine with 2
+# threads, from the same particles as sphark: the measurement that opened the work on
+# individual time steps. L1(rho) there is over all particles.
+SWIFT_SEDOV32 = {
+    "time bins + limiter": {"wall_s": (4.1, 5.0), "updates": 0.55e6, "L1_rho_all": 0.163, "dE_E": 2.2e-3},
+    "time bins, no limiter": {"wall_s": (4.0, 4.4), "updates": 0.59e6, "L1_rho_all": 0.241, "dE_E": 0.45},
+}
+# The targets: on Sedov 3-D 32^3, updates <= 1.5 x SWIFT's, wall <= 0.5 x SWIFT's, at
+# L1(rho) <= 0.165 and |dE/E| <= 1e-3.
+TARGET = {"updates": 1.5 * 0.55e6, "wall_s": 2.1, "L1_rho": 0.165, "dE_E": 1e-3}
+
+args = [a for a in sys.argv[1:]]
+run_all = "--all" in args
+threads = "2"
+if "--threads" in args:
+    i = args.index("--threads")
+    threads = args[i + 1]
+    del args[i:i + 2]
+args = [a for a in args if a != "--all"]
+exe = args[0] if args else "build/sphark"
+out = args[1] if len(args) > 1 else "out/multirate"
+root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+os.makedirs(out, exist_ok=True)
+
+CASES = {
+    "sedov32": ("sedov3d.opts", ["-scene_n", "32", "-sph_gamma", "1.4"], 32 ** 3),
+    "sedov48": ("sedov3d.opts", ["-scene_n", "48", "-sph_gamma", "1.4"], 48 ** 3),
+    "noh3d": ("noh3d.opts", [], None),
+}
+METHODS = {"arkode (single rate)": ["-ts_type", "arkode"],
+           "mri (two classes)": ["-ts_type", "mri", "-ts_view"]}
+
+
+def run(opts, extra, method):
+    with tempfile.TemporaryDirectory() as folder:
+        cmd = [exe, "run", "-options_file", os.path.join(root, "options", opts), *extra, *method,
+               "-snapshot_dir", folder, "-sph_progress", "0"]
+        p = subprocess.run(cmd, capture_output=True, text=True,
+                           env=dict(os.environ, OMP_NUM_THREADS=threads))
+    if p.returncode:
+        raise RuntimeError(" ".join(cmd) + "\n" + p.stdout[-800:] + p.stderr[-800:])
+    o = p.stdout
+    done = re.search(r"Done: (\d+) steps, (\d+) rejected, (\d+) F evaluations, relative energy "
+                     r"change (\S+), wall time (\S+) s", o)
+    n = int(re.findall(r"(\d+) particles", o)[0]) if re.search(r"(\d+) particles", o) else None
+    row = {"steps": int(done.group(1)), "rejected": int(done.group(2)),
+           "F": int(done.group(3)), "dE_E": float(done.group(4)), "wall_s": float(done.group(5))}
+    l1 = re.findall(r"L1\(rho\) (\S+)", o)
+    row["L1_rho_inside"] = float(l1[-1]) if l1 else float("nan")
+    mr = re.search(r"Multirate: (\d+) particle updates, (\d+) slow steps \((\d+) redone\), (\d+) "
+                   r"fast steps, mean fast class (\S+) particles", o)
+    if mr:
+        row.update(updates=int(mr.group(1)), slow_steps=int(mr.group(2)),
+                   redone=int(mr.group(3)), fast_steps=int(mr.group(4)),
+                   mean_fast=float(mr.group(5)))
+    return row, n
+
+
+rows = []
+for name, (opts, extra, npart) in CASES.items():
+    if not run_all and name != "sedov32":
+        continue
+    for method, margs in METHODS.items():
+        row, n = run(opts, extra, margs)
+        npart = npart or n
+        if "updates" not in row and npart:
+            row["updates"] = row["F"] * npart
+        row.update(case=name, method=method)
+        rows.append(row)
+        print(f"{name:8s} {method:22s} wall {row['wall_s']:7.2f} s  updates {row.get('updates', 0) / 1e6:7.2f} M"
+              f"  steps {row['steps']:5d}  L1(rho, r<R) {row['L1_rho_inside']:.4f}  dE/E {row['dE_E']:+.2e}"
+              + (f"  redone {row['redone']}  mean fast {row['mean_fast']:.0f}" if "redone" in row else ""),
+              flush=True)
+
+print("\nSWIFT 0.9 on Sedov 3-D 32^3 (reference constants, 2 threads):")
+for k, v in SWIFT_SEDOV32.items():
+    print(f"  {k:22s} wall {v['wall_s'][0]}-{v['wall_s'][1]} s  updates {v['updates'] / 1e6:.2f} M"
+          f"  L1(rho, all) {v['L1_rho_all']}  dE/E {v['dE_E']:+.1e}")
+for r in rows:
+    if r["case"] == "sedov32" and r["method"].startswith("mri"):
+        print(f"\nmri on sedov32 against the targets: updates {r['updates'] / 0.55e6:.2f} x SWIFT's"
+              f" (target <= 1.5), |dE/E| {abs(r['dE_E']):.1e} (target <= 1e-3)")
+with open(os.path.join(out, "multirate.csv"), "w", newline="") as f:
+    keys = ["case", "method", "wall_s", "updates", "steps", "rejected", "F", "slow_steps", "redone",
+            "fast_steps", "mean_fast", "L1_rho_inside", "dE_E"]
+    w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
+    w.writeheader()
+    for r in rows:
+        w.writerow(r)
+print(f"wrote {os.path.join(out, 'multirate.csv')}")

@@ -1,0 +1,187 @@
+// integrators/ts_mri.cpp — PETSc TS type "mri": the two-class multirate integration of the SPH
+// equations by rate class with ARKODE MRIStep (include/sphark/multirate.hpp), one slow step per
+// TS step, so that TSSolve's monitors, post-steps and final-time handling work as for the other
+// types. It needs the physics itself, not only a right-hand side: SetMultirateHydro(ts, hydro)
+// (sphark run does it); the TS RHS function is not called. Exact final time MATCHSTEP (the slow
+// steps land on the end time); no interpolation, no rollback (TSEvent), no IFunction.
+//
+// Options (in -help under "Multirate (MRIStep) options"): -mr_levels, -mr_limiter,
+// -mr_coupling, -mr_fast_table, -mr_wake, -mr_dt_max. -ts_view prints the counters: slow and
+// fast steps, redone steps and woken particles, F evaluations per class, particle updates.
+#include <petsc/private/tsimpl.h>
+
+#include <new>
+
+#include "integrators/sundials_common.hpp"
+#include "sphark/integrators.hpp"
+#include "sphark/multirate.hpp"
+
+namespace sphark {
+
+namespace {
+
+constexpr char kSetHydroName[] = "SpharkTSSetMultirateHydro_C";
+constexpr char kGetStatsMriName[] = "SpharkTSGetMultirateStats_C";
+
+struct TSMri {
+  MultirateMRI mri;
+  MultirateOptions opts;
+  Hydro *hydro = nullptr;
+  Vec wrapped = nullptr;             // the Vec the integrator steps (ts->vec_sol at set-up)
+  PetscObjectState last_state = 0;   // its state after the last step
+  bool ready = false;
+};
+
+TSMri *Data(TS ts) { return static_cast<TSMri *>(ts->data); }
+
+PetscErrorCode TSStep_Mri(TS ts) {
+  TSMri *m = Data(ts);
+  PetscFunctionBegin;
+  PetscCheck(m->hydro, PetscObjectComm((PetscObject)ts), PETSC_ERR_ORDER,
+             "-ts_type mri steps sphark's hydrodynamics: call SetMultirateHydro(ts, hydro) first");
+  PetscObjectState state;
+  PetscCall(PetscObjectStateGet((PetscObject)ts->vec_sol, &state));
+  if (!m->ready || m->wrapped != ts->vec_sol) {
+    const HydroOptions &o = m->hydro->options();
+    PetscCheck(o.conductivity == 0 && o.viscosity == 0 && o.cooling_rate == 0,
+               PetscObjectComm((PetscObject)ts), PETSC_ERR_SUP,
+               "-ts_type mri integrates the hydrodynamics only: drop -sph_conductivity, "
+               "-sph_viscosity and -sph_cooling_rate, or use -ts_type arkode");
+    PetscCall(m->mri.Setup(m->hydro, m->opts, ts->vec_sol, ts->ptime));
+    m->wrapped = ts->vec_sol;
+    m->ready = true;
+  } else if (ts->steprestart || state != m->last_state || m->mri.time() != ts->ptime) {
+    m->mri.Restart(ts->ptime);
+  }
+  PetscCheck(ts->max_time > ts->ptime, PetscObjectComm((PetscObject)ts), PETSC_ERR_ARG_OUTOFRANGE,
+             "-ts_type mri: the end time %g is not after the time %g", (double)ts->max_time,
+             (double)ts->ptime);
+  double t;
+  PetscCall(m->mri.Step(ts->max_time, &t));
+  ts->ptime = t;
+  ts->time_step = m->mri.last_slow_step();
+  PetscCall(PetscObjectStateGet((PetscObject)ts->vec_sol, &m->last_state));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TSSetUp_Mri(TS ts) {
+  PetscFunctionBegin;
+  PetscCall(internal::CheckExplicitProblem(ts, "mri"));
+  Data(ts)->ready = false;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TSReset_Mri(TS ts) {
+  PetscFunctionBegin;
+  Data(ts)->ready = false;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TSDestroy_Mri(TS ts) {
+  PetscFunctionBegin;
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetHydroName, nullptr));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kGetStatsMriName, nullptr));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, internal::kGetStatsName, nullptr));
+  delete Data(ts);
+  ts->data = nullptr;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TSSetFromOptions_Mri(TS ts, PetscOptionItems *PetscOptionsObject) {
+  PetscFunctionBegin;
+  PetscOptionsHeadBegin(PetscOptionsObject, "Multirate (MRIStep) options");
+  PetscCall(MultirateOptionsRead(PetscOptionsObject, &Data(ts)->opts));
+  PetscOptionsHeadEnd();
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TSView_Mri(TS ts, PetscViewer viewer) {
+  TSMri *m = Data(ts);
+  PetscBool ascii = PETSC_FALSE;
+  PetscFunctionBegin;
+  PetscCall(PetscObjectTypeCompare((PetscObject)viewer, PETSCVIEWERASCII, &ascii));
+  if (!ascii) PetscFunctionReturn(0);
+  PetscCall(PetscViewerASCIIPrintf(viewer,
+                                   "  MRIStep two classes: coupling %s, inner %s at fixed steps, "
+                                   "ratio up to 2^%" PetscInt_FMT ", limiter %" PetscInt_FMT
+                                   " levels, wake-up below %g of the step\n",
+                                   m->opts.coupling, m->opts.fast_table, m->opts.levels,
+                                   m->opts.limiter, m->opts.wake_safety));
+  if (m->ready) {
+    const MultirateStats &s = m->mri.stats();
+    PetscCall(PetscViewerASCIIPrintf(
+        viewer,
+        "  multirate: %lld slow steps (%lld redone, %lld particles woken), %lld fast steps, "
+        "%lld slow and %lld fast F evaluations, %lld particle updates, mean fast class %.1f\n",
+        (long long)s.slow_steps, (long long)s.redone, (long long)s.woken, (long long)s.fast_steps,
+        (long long)s.slow_evals, (long long)s.fast_evals, (long long)s.particle_updates,
+        s.slow_steps ? (double)s.fast_particle_steps / s.slow_steps : 0.0));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TSGetIntegratorStats_Mri(TS ts, IntegratorStats *stats) {
+  TSMri *m = Data(ts);
+  PetscFunctionBegin;
+  stats->steps = ts->steps;
+  stats->rejected = m->ready ? (PetscInt)m->mri.stats().redone : 0;
+  stats->rhs_evals = m->ready ? (PetscInt)(m->mri.stats().slow_evals + m->mri.stats().fast_evals) : 0;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TSSetMultirateHydro_Mri(TS ts, Hydro *hydro) {
+  PetscFunctionBegin;
+  Data(ts)->hydro = hydro;
+  Data(ts)->ready = false;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TSGetMultirateStats_Mri(TS ts, MultirateStats *stats) {
+  PetscFunctionBegin;
+  *stats = Data(ts)->ready ? Data(ts)->mri.stats() : MultirateStats();
+  PetscFunctionReturn(0);
+}
+
+}  // namespace
+
+namespace internal {
+
+PetscErrorCode TSCreate_Mri(TS ts) {
+  PetscFunctionBegin;
+  auto *m = new (std::nothrow) TSMri();
+  PetscCheck(m, PETSC_COMM_SELF, PETSC_ERR_MEM, "Out of memory");
+  ts->data = m;
+  ts->ops->setup = TSSetUp_Mri;
+  ts->ops->step = TSStep_Mri;
+  ts->ops->reset = TSReset_Mri;
+  ts->ops->destroy = TSDestroy_Mri;
+  ts->ops->view = TSView_Mri;
+  ts->ops->setfromoptions = TSSetFromOptions_Mri;
+  ts->default_adapt_type = TSADAPTNONE;  // the slow step comes from the rate classes
+  ts->usessnes = PETSC_FALSE;
+  if (ts->exact_final_time == TS_EXACTFINALTIME_UNSPECIFIED)
+    ts->exact_final_time = TS_EXACTFINALTIME_MATCHSTEP;
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetHydroName, TSSetMultirateHydro_Mri));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kGetStatsMriName, TSGetMultirateStats_Mri));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kGetStatsName, TSGetIntegratorStats_Mri));
+  PetscFunctionReturn(0);
+}
+
+}  // namespace internal
+
+PetscErrorCode SetMultirateHydro(TS ts, Hydro *hydro) {
+  PetscFunctionBegin;
+  PetscTryMethod(ts, kSetHydroName, (TS, Hydro *), (ts, hydro));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode GetMultirateStats(TS ts, MultirateStats *stats, PetscBool *is_mri) {
+  PetscErrorCode (*fn)(TS, MultirateStats *) = nullptr;
+  PetscFunctionBegin;
+  PetscCall(PetscObjectQueryFunction((PetscObject)ts, kGetStatsMriName, &fn));
+  if (is_mri) *is_mri = fn ? PETSC_TRUE : PETSC_FALSE;
+  if (fn) PetscCall((*fn)(ts, stats));
+  PetscFunctionReturn(0);
+}
+
+}  // namespace sphark
