@@ -1,0 +1,76 @@
+// What a sphark::Problem holds (include/sphark/problem.hpp): shared by problem.cpp (particles,
+// set-up, views, snapshots, monitors) and problem_ts.cpp (the TS callbacks).
+#pragma once
+
+#include <petscts.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "sphark/implicit_physics.hpp"
+#include "sphark/neighbour_jacobian.hpp"
+#include "sphark/problem.hpp"
+
+namespace sphark {
+
+struct Problem::Impl {
+  MPI_Comm comm = PETSC_COMM_WORLD;
+  const Problem *self = nullptr;
+
+  // Physics and particles.
+  HydroOptions ho;
+  UnitSystem units;
+  std::unique_ptr<Scene> scene;
+  HydroInitialState init;   // masses, IDs, box (positions and fields are refreshed from Y)
+  std::string source = "the particles";  // where the particles came from, for messages
+  bool have_particles = false, set_up = false;
+  StateLayout layout;
+  Hydro hydro;
+  ImplicitPhysics implicit;  // conduction, viscosity, cooling (when on)
+
+  // The problem's TS options (SetFromOptions).
+  double atol[4] = {0, 0, 0, 0};  // -sph_atol_r, _v, _rho, _e
+  PetscBool atol_set[4] = {PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE};  // else -ts_atol
+  PetscInt implicit_jacobian = 0;  // -sph_implicit_jacobian mf|coloring
+
+  // The caller's terms added to F.
+  std::vector<std::pair<ProblemTermFn, void *>> terms;
+
+  // The TS it is attached to and what the callbacks need.
+  TS ts = nullptr;
+  Vec templ = nullptr;        // a state-shaped Vec (duplicated for work vectors)
+  bool split = false;         // IMEX: the RHS function is F_E, the IFunction y' - F_I
+  bool completed = false;     // the type-dependent set-up ran (TSSetFromOptions)
+  std::string completed_type;
+  std::vector<double> geometry_positions;  // positions the implicit geometry was taken at
+  NeighbourJacobian coloured_jacobian;     // -sph_implicit_jacobian coloring
+  Mat jacobian = nullptr;     // shell: shift I - dF_I/dY at jac_state
+  Vec jac_state = nullptr;
+  PetscReal jac_shift = 0;
+  Vec full = nullptr, full_rhs = nullptr;  // work vectors of the split right-hand sides
+  IS is_position = nullptr, is_momentum = nullptr;
+  Vec momentum_now = nullptr;              // the momentum split as the leapfrog updates it
+  PetscInt momentum_step = -1;
+  Rejection rejected;
+
+  // The monitor (SetMonitor).
+  ProblemMonitorOptions monitor;
+  PetscInt64 monitor_next_index = 0;
+  double monitor_t0 = 0;
+
+  ~Impl();
+  PetscErrorCode FreeTSObjects();
+
+  // The TS glue (problem_ts.cpp).
+  bool SamePositions(const PetscScalar *y) const;
+  void RecordPositions(const PetscScalar *y);
+  PetscErrorCode FreezeGeometry(const PetscScalar *y);
+  PetscErrorCode EnsureGeometry(const PetscScalar *y);
+  PetscErrorCode SetImplicitPart();
+  PetscErrorCode SetSplits();
+  PetscErrorCode SetFieldTolerances();
+  PetscErrorCode CompleteForType(TS ts);
+};
+
+}  // namespace sphark
