@@ -37,6 +37,7 @@
 #pragma once
 
 #include <petscts.h>
+#include <sundials/sundials_types.h>  // before the N_Vector header (sunindextype)
 #include <sundials/sundials_nvector.h>
 
 #include <cmath>
