@@ -13,7 +13,9 @@ L1 error against the exact solution where it has one, and the relative energy ch
 case runs single-rate and multirate one after the other on the same machine state; quote the
 ratios, not the wall times, when others share the machine. Writes multirate.csv in OUTDIR.
 
-Not built: the shock-cloud ("blob") case and the KDK time-bin baseline (docs/multirate.md).
+Methods: arkode (single rate, the shipped default), mri (two classes, MRIStep) and kdkbins
+(the SWIFT-style KDK leapfrog on time bins, the baseline). Not built: the shock-cloud ("blob")
+case (docs/multirate.md).
 
 Usage: bench/multirate.py [--all] [--threads N] [EXE] [OUTDIR]   (from the repository root)
 """
@@ -55,7 +57,9 @@ CASES = {
     "noh3d": ("noh3d.opts", [], None),
 }
 METHODS = {"arkode (single rate)": ["-ts_type", "arkode"],
-           "mri (two classes)": ["-ts_type", "mri", "-ts_view"]}
+           "mri (two classes)": ["-ts_type", "mri"],
+           "kdkbins (time bins)": ["-ts_type", "kdkbins"],
+           "kdkbins -sph_cfl 0.1": ["-ts_type", "kdkbins", "-sph_cfl", "0.1"]}
 
 
 def run(opts, extra, method):
@@ -74,6 +78,10 @@ def run(opts, extra, method):
            "F": int(done.group(3)), "dE_E": float(done.group(4)), "wall_s": float(done.group(5))}
     l1 = re.findall(r"L1\(rho\) (\S+)", o)
     row["L1_rho_inside"] = float(l1[-1]) if l1 else float("nan")
+    kb = re.search(r"Time bins: (\d+) particle updates, (\d+) ticks, (\d+) wake-ups", o)
+    if kb:
+        row.update(updates=int(kb.group(1)), slow_steps=int(kb.group(2)), redone=0,
+                   fast_steps=0, mean_fast=float("nan"), woken=int(kb.group(3)))
     mr = re.search(r"Multirate: (\d+) particle updates, (\d+) slow steps \((\d+) redone\), (\d+) "
                    r"fast steps, mean fast class (\S+) particles", o)
     if mr:
@@ -104,8 +112,8 @@ for k, v in SWIFT_SEDOV32.items():
     print(f"  {k:22s} wall {v['wall_s'][0]}-{v['wall_s'][1]} s  updates {v['updates'] / 1e6:.2f} M"
           f"  L1(rho, all) {v['L1_rho_all']}  dE/E {v['dE_E']:+.1e}")
 for r in rows:
-    if r["case"] == "sedov32" and r["method"].startswith("mri"):
-        print(f"\nmri on sedov32 against the targets: updates {r['updates'] / 0.55e6:.2f} x SWIFT's"
+    if r["case"] == "sedov32" and not r["method"].startswith("arkode"):
+        print(f"\n{r['method']} on sedov32 against the targets: updates {r['updates'] / 0.55e6:.2f} x SWIFT's"
               f" (target <= 1.5), |dE/E| {abs(r['dE_E']):.1e} (target <= 1e-3)")
 with open(os.path.join(out, "multirate.csv"), "w", newline="") as f:
     keys = ["case", "method", "wall_s", "updates", "steps", "rejected", "F", "slow_steps", "redone",

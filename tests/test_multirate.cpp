@@ -15,6 +15,7 @@
 #include "sphark/hydro.hpp"
 #include "sphark/integrators.hpp"
 #include "sphark/multirate.hpp"
+#include "sphark/timebins.hpp"
 
 using namespace sphark;
 
@@ -335,4 +336,73 @@ TEST(Multirate, TSTypeMriStepsLikeTheLibrary) {
   TSDestroy(&ts);
   VecDestroy(&v1);
   VecDestroy(&v2);
+}
+
+// The time-bin KDK baseline (include/sphark/timebins.hpp): a second-order leapfrog on a smooth
+// flow (halving -sph_cfl moves every particle one bin down: the steps halve exactly), and on the
+// blast the limiter with the wake-up keeps the energy error small where without them it is not.
+TEST(TimeBins, KdkIsSecondOrderOnASmoothFlow) {
+  const Gas g(128, 0.05, 0.08);
+  const double T = 0.05;
+  const std::vector<double> reference = SingleRate(g, Smooth(), T, 1e-13);
+  std::vector<double> err;
+  for (const double cfl : {0.2, 0.1, 0.05}) {
+    HydroOptions o = Smooth();
+    o.cfl = cfl;
+    Hydro hydro;
+    ASSERT_EQ(hydro.Setup(o, g.box, g.mass, g.layout), 0);
+    Vec v = MakeVec(g.y);
+    TimeBinKDK kdk;
+    ASSERT_EQ(kdk.Setup(&hydro, TimeBinOptions(), v, 0.0, T), 0);
+    double t = 0;
+    while (!kdk.done()) ASSERT_EQ(kdk.Step(&t), 0);
+    EXPECT_NEAR(t, T, 1e-14);
+    err.push_back(MaxDiff(Values(v), reference));
+    std::printf("KDK cfl %.2f: %lld ticks, %lld particle updates, error %.3e\n", cfl,
+                (long long)kdk.stats().ticks, (long long)kdk.stats().particle_updates, err.back());
+    VecDestroy(&v);
+  }
+  for (size_t k = 0; k + 1 < err.size(); ++k) {
+    const double order = std::log2(err[k] / err[k + 1]);
+    std::printf("  observed order %.2f\n", order);
+    EXPECT_GT(order, 1.7);
+    EXPECT_LT(order, 2.5);
+  }
+}
+
+TEST(TimeBins, LimiterAndWakeUpKeepTheBlastsEnergy) {
+  const PetscInt n = 400;
+  const Gas g = Blast(n);
+  HydroOptions o;
+  o.gamma = 1.4;
+  const double T = 0.2;
+  double dE[2];
+  std::int64_t updates[2], ticks[2];
+  for (int with = 1; with >= 0; --with) {
+    Hydro hydro;
+    ASSERT_EQ(hydro.Setup(o, g.box, g.mass, g.layout), 0);
+    Vec v = MakeVec(g.y);
+    TimeBinOptions to;
+    to.limiter = with ? 2 : 100;
+    to.wake = with ? PETSC_TRUE : PETSC_FALSE;
+    TimeBinKDK kdk;
+    ASSERT_EQ(kdk.Setup(&hydro, to, v, 0.0, T), 0);
+    double t = 0;
+    while (!kdk.done()) ASSERT_EQ(kdk.Step(&t), 0);
+    const std::vector<double> y = Values(v);
+    dE[with] = Energy(g, y) / Energy(g, g.y) - 1;
+    updates[with] = kdk.stats().particle_updates;
+    ticks[with] = kdk.stats().ticks;
+    std::printf("KDK blast %s: %lld ticks, %lld particle updates (%.1f%% of every particle at "
+                "every tick), %lld wake-ups, dE/E = %.2e\n",
+                with ? "limiter and wake-up" : "neither", (long long)ticks[with],
+                (long long)updates[with], 100.0 * updates[with] / ((double)ticks[with] * n),
+                (long long)kdk.stats().woken, dE[with]);
+    VecDestroy(&v);
+  }
+  // The stated bound at -sph_cfl 0.3 (measured 1.8e-3; SWIFT's on Sedov 3-D: 2.2e-3); without
+  // the limiter and the wake-up it was 0.44, SWIFT's +45%.
+  EXPECT_LT(std::fabs(dE[1]), 3e-3);
+  EXPECT_GT(std::fabs(dE[0]), 30 * std::fabs(dE[1])) << "without them the energy goes wrong";
+  EXPECT_LT(updates[1], 0.5 * ticks[1] * n) << "individual steps: most particles sleep";
 }

@@ -105,6 +105,11 @@ class Hydro {
   PetscErrorCode RhsActive(const double *y, const PetscInt *active, PetscInt k, double *f,
                            ActiveCost *cost = nullptr);
 
+  // The Verlet list of particle a from the last evaluation (a superset of its pair partners,
+  // sorted by index), for the time-step limiter of individual steps without an O(N) pass.
+  const PetscInt *list_begin(PetscInt a) const { return verlet_.begin(a); }
+  const PetscInt *list_end(PetscInt a) const { return verlet_.end(a); }
+
   // Density, h and the other auxiliaries at y, without the force pass.
   PetscErrorCode Auxiliaries(const double *y, HydroAuxiliaries *aux);
 

@@ -23,6 +23,7 @@
 #include "sphark/hydro_snapshot.hpp"
 #include "sphark/integrators.hpp"
 #include "sphark/multirate.hpp"
+#include "sphark/timebins.hpp"
 #include "sphark/particle_checks.hpp"
 #include "sphark/problem.hpp"
 #include "sphark/progress.hpp"
@@ -587,6 +588,14 @@ PetscErrorCode RunHydroChecked() {
                             (long long)ms.particle_updates, (long long)ms.slow_steps,
                             (long long)ms.redone, (long long)ms.fast_steps,
                             ms.slow_steps ? (double)ms.fast_particle_steps / ms.slow_steps : 0.0));
+  }
+  {
+    TimeBinStats ks;
+    PetscBool kdk;
+    PetscCall(GetTimeBinStats(c.ts, &ks, &kdk));
+    if (kdk)
+      PetscCall(PetscPrintf(PETSC_COMM_WORLD, "Time bins: %lld particle updates, %lld ticks, %lld wake-ups\n",
+                            (long long)ks.particle_updates, (long long)ks.ticks, (long long)ks.woken));
   }
   PetscInt jac_evaluations, jac_colours, jac_rebuilds;
   c.problem.ColouringStats(&jac_evaluations, &jac_colours, &jac_rebuilds);

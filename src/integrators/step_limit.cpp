@@ -53,8 +53,8 @@ PetscErrorCode StepLimitPreStep(TS ts) {
   if (!d) PetscFunctionReturn(0);
   if (d->user_prestep) PetscCall((*d->user_prestep)(ts));
   if (!d->fn) PetscFunctionReturn(0);
-  // arkode and cvode apply the limit inside their step; mri takes its steps from the classes.
-  PetscCall(PetscObjectTypeCompareAny((PetscObject)ts, &sundials, kTSARKode, kTSCVode, "mri", ""));
+  // arkode and cvode apply the limit inside their step; mri and kdkbins take their steps from the classes.
+  PetscCall(PetscObjectTypeCompareAny((PetscObject)ts, &sundials, kTSARKode, kTSCVode, "mri", "kdkbins", ""));
   if (sundials) PetscFunctionReturn(0);
 
   PetscCall(TSGetAdapt(ts, &adapt));

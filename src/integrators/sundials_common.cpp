@@ -195,6 +195,7 @@ PetscErrorCode RegisterTSTypes() {
   PetscCall(TSRegister(internal::kTSARKode, internal::TSCreate_ARKode));
   PetscCall(TSRegister(internal::kTSCVode, internal::TSCreate_CVode));
   PetscCall(TSRegister("mri", internal::TSCreate_Mri));
+  PetscCall(TSRegister("kdkbins", internal::TSCreate_Kdk));
   PetscFunctionReturn(0);
 }
 

@@ -126,6 +126,7 @@ void CopyFlagName(char *malloced, char *buf, size_t len);
 PetscErrorCode TSCreate_ARKode(TS ts);
 PetscErrorCode TSCreate_CVode(TS ts);
 PetscErrorCode TSCreate_Mri(TS ts);  // src/integrators/ts_mri.cpp
+PetscErrorCode TSCreate_Kdk(TS ts);  // src/integrators/ts_kdkbins.cpp
 
 // Checks the return flag of a SUNDIALS call (negative: error), adding SUNDIALS' message.
 #define SPHARK_SUNCHECK(ts, call)                                                    \

@@ -1,0 +1,84 @@
+// sphark/timebins.hpp — the baseline of the multirate work: a SWIFT-style kick-drift-kick
+// leapfrog on power-of-two time bins (Springel 2005, MNRAS 364, 1105, §5; Schaller et al. 2024,
+// MNRAS 530, 2378, §4 for SWIFT), in the same code and on the same F as -ts_type mri.
+//
+// Time line: integer ticks, level L steps 2^(max_level - L) ticks, level 0 the whole run
+// (include/sphark/rate_classes.hpp). Each particle a keeps its step [t_begin, t_end), its
+// acceleration and de/dt of its last kick, and its half-step velocity and energy. At every tick
+// where some particles are due (the active set A):
+//   drift    every position to the tick, x += v_half dt (exact: v_half is constant between a
+//            particle's kicks); the inactive particles' v and e predicted to the tick from
+//            their last kick, v = v_half + a (t - t_mid), as SWIFT does;
+//   force    F on A alone (Hydro::RhsActive), at the drifted positions with v and e of A
+//            predicted to the step end from the old kick (velocity-dependent dissipation);
+//   kick 2   the active ones to the full step with the new force, v = v_half + a dt/2;
+//   steps    new levels of A from dt_a = C h_a / v_sig,a, no longer than the tick allows (a
+//            particle may lengthen its step only where the tick is on the longer step's grid);
+//            the limiter (Saitoh & Makino 2009): at most -kdk_limiter levels slower than any
+//            neighbour; the wake-up (Durier & Dalla Vecchia 2012): an inactive neighbour whose
+//            level is too low gets its step ended at the next tick of the demanded level, and its
+//            half kick corrected to the shortened step;
+//   kick 1   A to the half step, v_half = v + a dt_new/2.
+// Dissipation makes the forces velocity-dependent, so this is a leapfrog only approximately
+// (docs/multirate.md): energy is conserved to the time-step error, momentum to round-off only
+// where all particles share a step.
+#pragma once
+
+#include <petscts.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "sphark/hydro.hpp"
+
+namespace sphark {
+
+struct TimeBinOptions {
+  PetscInt limiter = 2;        // -kdk_limiter: at most this many levels slower than a neighbour
+  PetscBool wake = PETSC_TRUE; // -kdk_wake: wake-up of inactive particles (Durier & DV 2012)
+  PetscInt max_level = 40;     // deepest level below the whole run's step
+};
+
+struct TimeBinStats {
+  std::int64_t ticks = 0;            // ticks at which some particles were due
+  std::int64_t particle_updates = 0; // sum over ticks of the active particles
+  std::int64_t woken = 0;            // wake-ups
+  std::vector<std::int64_t> per_level;  // active particles per level, summed over ticks
+};
+
+class TimeBinKDK {
+ public:
+  // y: the state (a sequential Vec of hydro's layout; positions, velocities, energies at t0),
+  // advanced in place to each due tick; the run covers [t0, t_end].
+  PetscErrorCode Setup(Hydro *hydro, const TimeBinOptions &opts, Vec y, double t0, double t_end);
+  // Advances to the next due tick; *t the time reached. The state in y is then the drifted and
+  // predicted state at that time (the full-step values for the particles just kicked).
+  PetscErrorCode Step(double *t);
+  double time() const { return t0_ + dt_tick_ * (double)now_; }
+  bool done() const { return now_ >= end_; }
+  const TimeBinStats &stats() const { return stats_; }
+  double last_step() const { return last_dt_; }
+
+ private:
+  PetscErrorCode Force(const std::vector<PetscInt> &active);
+  PetscErrorCode NewSteps(const std::vector<PetscInt> &active);
+  void WriteState(double *y) const;
+
+  Hydro *hydro_ = nullptr;
+  TimeBinOptions opts_;
+  Vec y_ = nullptr;
+  double t0_ = 0, dt_tick_ = 0, last_dt_ = 0;
+  std::int64_t now_ = 0, end_ = 0;
+  int dim_ = 0, bs_ = 0;
+  std::vector<double> x_, v_half_, e_half_, acc_, dedt_, state_, f_;
+  std::vector<std::int64_t> begin_, finish_;
+  std::vector<int> level_;
+  TimeBinStats stats_;
+};
+
+// The TS type "kdkbins" (registered by RegisterTSTypes; src/integrators/ts_kdkbins.cpp): one
+// due tick of TimeBinKDK per TS step. SetMultirateHydro (include/sphark/multirate.hpp) hands it
+// the physics; GetTimeBinStats gives its counters (*is_kdk false for other types).
+PetscErrorCode GetTimeBinStats(TS ts, TimeBinStats *stats, PetscBool *is_kdk);
+
+}  // namespace sphark

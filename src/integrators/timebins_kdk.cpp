@@ -1,0 +1,155 @@
+// SWIFT-style kick-drift-kick leapfrog on power-of-two time bins (include/sphark/timebins.hpp),
+// with the Saitoh & Makino (2009) limiter and the Durier & Dalla Vecchia (2012) wake-up.
+#include "sphark/timebins.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "sphark/rate_classes.hpp"
+
+namespace sphark {
+
+PetscErrorCode TimeBinKDK::Setup(Hydro *hydro, const TimeBinOptions &opts, Vec y, double t0,
+                                 double t_end) {
+  PetscFunctionBeginUser;
+  PetscCheck(t_end > t0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "The end time %g is not after the start %g", t_end, t0);
+  PetscCheck(opts.max_level >= 1 && opts.max_level <= 60, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "Time bins: max level %" PetscInt_FMT " not in 1..60", opts.max_level);
+  hydro_ = hydro;
+  opts_ = opts;
+  y_ = y;
+  t0_ = t0;
+  end_ = std::int64_t(1) << opts.max_level;
+  dt_tick_ = (t_end - t0) / (double)end_;
+  now_ = 0;
+  dim_ = hydro->kernel().dim();
+  bs_ = hydro->layout().bs;
+  const PetscInt n = hydro->size();
+  PetscInt len;
+  PetscCall(VecGetLocalSize(y, &len));
+  PetscCheck(len == n * bs_, PETSC_COMM_SELF, PETSC_ERR_ARG_SIZ,
+             "The state has %" PetscInt_FMT " values; the physics expects %" PetscInt_FMT, len, n * bs_);
+  const double *py;
+  PetscCall(VecGetArrayRead(y, &py));
+  state_.assign(py, py + (size_t)n * bs_);
+  PetscCall(VecRestoreArrayRead(y, &py));
+  v_half_ = state_;  // the half-step values of every kicked field (v, rho, e); r unused
+  acc_.assign(state_.size(), 0.0);
+  f_.assign(state_.size(), 0.0);
+  begin_.assign(n, 0);
+  finish_.assign(n, 0);
+  level_.assign(n, 0);
+  stats_ = TimeBinStats();
+  stats_.per_level.assign(opts.max_level + 1, 0);
+  // Every particle is due at the start.
+  std::vector<PetscInt> all(n);
+  for (PetscInt a = 0; a < n; ++a) all[a] = a;
+  PetscCall(Force(all));
+  PetscCall(NewSteps(all));
+  PetscFunctionReturn(0);
+}
+
+// F on the active set at the current (drifted, predicted) state; its rows into acc_.
+PetscErrorCode TimeBinKDK::Force(const std::vector<PetscInt> &active) {
+  PetscFunctionBeginUser;
+  PetscCall(hydro_->RhsActive(state_.data(), active.data(), (PetscInt)active.size(), f_.data()));
+  for (PetscInt a : active)
+    std::copy(&f_[(size_t)a * bs_], &f_[(size_t)(a + 1) * bs_], &acc_[(size_t)a * bs_]);
+  stats_.particle_updates += (std::int64_t)active.size();
+  PetscFunctionReturn(0);
+}
+
+// New levels for the active particles (CFL, alignment, limiter), the wake-up of their inactive
+// neighbours, and the first half kick of the active ones.
+PetscErrorCode TimeBinKDK::NewSteps(const std::vector<PetscInt> &active) {
+  PetscFunctionBeginUser;
+  const int L = (int)opts_.max_level, delta = (int)opts_.limiter;
+  const HydroAuxiliaries &aux = hydro_->last();
+  const double cfl = hydro_->options().cfl, T = dt_tick_ * (double)end_;
+  const StateLayout &lay = hydro_->layout();
+  for (PetscInt a : active) {
+    int level = LevelOfStep(cfl * aux.h[a] / aux.v_sig[a], T, L);
+    // A step starts on its own grid: the tick must be a multiple of its length.
+    while (level < L && now_ % LevelTicks(level, L) != 0) ++level;
+    level_[a] = level;
+  }
+  // Limiter: no active particle more than delta levels slower than a neighbour.
+  for (PetscInt a : active)
+    for (const PetscInt *b = hydro_->list_begin(a); b != hydro_->list_end(a); ++b)
+      level_[a] = std::max(level_[a], level_[*b] - delta);
+  for (PetscInt a : active) begin_[a] = now_;
+  // Wake-up: inactive neighbours too slow for an active particle's new level.
+  if (opts_.wake) {
+    for (PetscInt a : active)
+      for (const PetscInt *pb = hydro_->list_begin(a); pb != hydro_->list_end(a); ++pb) {
+        const PetscInt b = *pb;
+        const int demanded = level_[a] - delta;
+        if (finish_[b] <= now_ || begin_[b] == now_ || level_[b] >= demanded) continue;  // due now, or fast enough
+        const std::int64_t ticks = LevelTicks(demanded, L);
+        const std::int64_t end = std::min(finish_[b], (now_ / ticks + 1) * ticks);
+        // The half kick of b was for its old step: correct it to the shortened one.
+        const double change = 0.5 * dt_tick_ * (double)((end - begin_[b]) - (finish_[b] - begin_[b]));
+        for (int j = 0; j < bs_; ++j)
+          if (j < lay.r || j >= lay.r + dim_) v_half_[(size_t)b * bs_ + j] += change * acc_[(size_t)b * bs_ + j];
+        finish_[b] = end;
+        level_[b] = demanded;
+        ++stats_.woken;
+      }
+  }
+  // First half kick of the active particles: v_half = v + a dt/2 (and rho, e likewise).
+  for (PetscInt a : active) {
+    const std::int64_t ticks = LevelTicks(level_[a], L);
+    finish_[a] = now_ + ticks;
+    const double half = 0.5 * dt_tick_ * (double)ticks;
+    for (int j = 0; j < bs_; ++j)
+      if (j < lay.r || j >= lay.r + dim_)
+        v_half_[(size_t)a * bs_ + j] = state_[(size_t)a * bs_ + j] + half * acc_[(size_t)a * bs_ + j];
+    stats_.per_level[level_[a]]++;
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TimeBinKDK::Step(double *t) {
+  PetscFunctionBeginUser;
+  PetscCheck(!done(), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONGSTATE, "The time-bin run is at its end");
+  const PetscInt n = hydro_->size();
+  const StateLayout &lay = hydro_->layout();
+  const std::int64_t next = *std::min_element(finish_.begin(), finish_.end());
+  const double dt = dt_tick_ * (double)(next - now_);
+  // Drift every position (v_half constant since the particle's last kick), and predict every
+  // kicked field to the tick from the last kick: q = q_half + dq/dt (t - t_mid); at a particle's
+  // step end this is its second half kick.
+  for (PetscInt a = 0; a < n; ++a) {
+    double *s = &state_[(size_t)a * bs_];
+    const double *h = &v_half_[(size_t)a * bs_], *d = &acc_[(size_t)a * bs_];
+    for (int k = 0; k < dim_; ++k) s[lay.r + k] += dt * h[lay.v + k];
+    const double since_mid = dt_tick_ * ((double)next - 0.5 * (double)(begin_[a] + finish_[a]));
+    for (int j = 0; j < bs_; ++j)
+      if (j < lay.r || j >= lay.r + dim_) s[j] = h[j] + since_mid * d[j];
+  }
+  now_ = next;
+  std::vector<PetscInt> active;
+  for (PetscInt a = 0; a < n; ++a)
+    if (finish_[a] == now_) active.push_back(a);
+  // The force at the drifted positions (with the predicted v and e of the step end), then the
+  // second half kick with it: q = q_half + dq/dt(new) dt_old/2.
+  PetscCall(Force(active));
+  for (PetscInt a : active) {
+    const double half = 0.5 * dt_tick_ * (double)(finish_[a] - begin_[a]);
+    for (int j = 0; j < bs_; ++j)
+      if (j < lay.r || j >= lay.r + dim_)
+        state_[(size_t)a * bs_ + j] = v_half_[(size_t)a * bs_ + j] + half * acc_[(size_t)a * bs_ + j];
+  }
+  if (!done()) PetscCall(NewSteps(active));
+  ++stats_.ticks;
+  last_dt_ = dt;
+  double *py;
+  PetscCall(VecGetArray(y_, &py));
+  std::copy(state_.begin(), state_.end(), py);
+  PetscCall(VecRestoreArray(y_, &py));
+  *t = time();
+  PetscFunctionReturn(0);
+}
+
+}  // namespace sphark
