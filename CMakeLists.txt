@@ -14,6 +14,7 @@ option(SPHARK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SPHARK_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
 option(SPHARK_NATIVE "Compile for this machine's CPU (-march=native)" OFF)
 option(SPHARK_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang)" OFF)
+option(SPHARK_PYTHON_BINDINGS "Build the Python module sphark (pybind11-dev, python3-petsc4py)" ON)
 # BUILD_SHARED_LIBS (CMake's own option, default OFF): libsphark.so instead of libsphark.a.
 
 include(GNUInstallDirs)
@@ -99,8 +100,9 @@ install(TARGETS sphark_app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/sphark ${PROJECT_BINARY_DIR}/include/sphark
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/options DESTINATION ${CMAKE_INSTALL_DATADIR}/sphark)
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/examples/embed
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/examples/embed ${PROJECT_SOURCE_DIR}/examples/python
         DESTINATION ${CMAKE_INSTALL_DATADIR}/sphark/examples)
+install(FILES ${PROJECT_SOURCE_DIR}/examples/plot_sod.py DESTINATION ${CMAKE_INSTALL_DATADIR}/sphark/examples)
 set(SPHARK_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/sphark)
 install(EXPORT spharkTargets NAMESPACE sphark:: DESTINATION ${SPHARK_CMAKE_DIR})
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/spharkConfig.cmake.in
@@ -143,6 +145,34 @@ install(FILES ${PROJECT_BINARY_DIR}/sphark.pc DESTINATION ${CMAKE_INSTALL_LIBDIR
 find_program(SPHARK_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT SPHARK_PYTHON)
   find_program(SPHARK_PYTHON NAMES python3)
+endif()
+
+# --- Python: the module `sphark` (pybind11), taking and returning petsc4py objects ---------
+if(SPHARK_PYTHON_BINDINGS)
+  # The interpreter the module is for: Debian's python3 (where python3-petsc4py is), as above.
+  if(SPHARK_PYTHON AND NOT Python3_EXECUTABLE)
+    set(Python3_EXECUTABLE ${SPHARK_PYTHON})
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development)
+  find_package(pybind11 2.6 CONFIG QUIET)
+  if(Python3_FOUND)
+    execute_process(COMMAND ${Python3_EXECUTABLE} -c "import petsc4py; print(petsc4py.get_include())"
+                    OUTPUT_VARIABLE SPHARK_PETSC4PY_INCLUDE OUTPUT_STRIP_TRAILING_WHITESPACE
+                    RESULT_VARIABLE SPHARK_PETSC4PY_RESULT ERROR_QUIET)
+  endif()
+  if(Python3_FOUND AND pybind11_FOUND AND SPHARK_PETSC4PY_RESULT EQUAL 0)
+    pybind11_add_module(sphark_python NO_EXTRAS ${PROJECT_SOURCE_DIR}/python/sphark_module.cpp)
+    set_target_properties(sphark_python PROPERTIES OUTPUT_NAME sphark
+                          LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
+    target_include_directories(sphark_python SYSTEM PRIVATE ${SPHARK_PETSC4PY_INCLUDE})
+    target_link_libraries(sphark_python PRIVATE sphark)
+    set(SPHARK_PYTHON_DIR ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages)
+    install(TARGETS sphark_python LIBRARY DESTINATION ${SPHARK_PYTHON_DIR})
+    set(SPHARK_HAVE_PYTHON_MODULE ON)
+  else()
+    message(WARNING "The Python module needs python3-dev, pybind11-dev and python3-petsc4py "
+                    "(./quickstart installs them); building without it")
+  endif()
 endif()
 
 if(SPHARK_BUILD_TESTS)

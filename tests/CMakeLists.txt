@@ -64,3 +64,11 @@ endif()
 add_test(NAME install_examples
          COMMAND ${SPHARK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/install_check.py ${PROJECT_BINARY_DIR})
 set_tests_properties(install_examples PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
+
+# The Python module (python/sphark_module.cpp) through examples/python/sod.py against sphark run.
+if(SPHARK_HAVE_PYTHON_MODULE)
+  add_test(NAME python_sod
+           COMMAND ${SPHARK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python_sod.py $<TARGET_FILE:sphark_app>
+                   ${PROJECT_SOURCE_DIR} $<TARGET_FILE_DIR:sphark_python>)
+  set_tests_properties(python_sod PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
+endif()

@@ -22,6 +22,8 @@ EXAMPLES = {
     "ode_arkode": [["-ts_type", "arkode"],
                    ["-ts_type", "cvode"], ["-ts_type", "rk"],
                    ["-ts_type", "arkode", "-arkode_erk_table", "ARKODE_DORMAND_PRINCE_7_4_5"]],
+    "custom_scene": [[], ["-ts_type", "rk"]],
+    "coupled": [[], ["-ts_type", "rk", "-g", "2", "-tau", "0.05"], ["-ts_type", "cvode"]],
 }
 
 
@@ -44,7 +46,7 @@ def main():
         # The install tree.
         libs = glob.glob(os.path.join(prefix, "lib*", "libsphark.*"))
         checks.check(len(libs) > 0, f"the library is installed ({[os.path.basename(l) for l in libs]})")
-        for h in ("integrators.hpp", "version.hpp", "hydro.hpp", "scene.hpp"):
+        for h in ("integrators.hpp", "problem.hpp", "version.hpp", "hydro.hpp", "scene.hpp"):
             checks.check(os.path.isfile(os.path.join(prefix, "include", "sphark", h)),
                          f"include/sphark/{h} is installed")
         cfg = glob.glob(os.path.join(prefix, "lib*", "cmake", "sphark", "spharkConfig.cmake"))
@@ -60,6 +62,15 @@ def main():
         rc, out = run([exe, "--version"], env=env)
         checks.check(rc == 0 and re.match(r"sphark \d+\.\d+\.\d+ \(PETSc 3\.\d+\.\d+, SUNDIALS \d+\.\d+\.\d+\)", out),
                      f"installed sphark --version: {out.strip()!r}")
+
+        # The Python module from the prefix, with the installed Python example beside it.
+        mods = glob.glob(os.path.join(prefix, "lib*", "python3", "dist-packages", "sphark*.so"))
+        if mods:
+            pyenv = dict(env, PYTHONPATH=os.path.dirname(mods[0]))
+            rc, out = run(["/usr/bin/python3", "-c", "import sphark; print(sphark.version_line())"], env=pyenv)
+            checks.check(rc == 0 and out.startswith("sphark "), f"the installed Python module imports: {out.strip()[:200]}")
+            checks.check(os.path.isfile(os.path.join(prefix, "share", "sphark", "examples", "python", "sod.py")),
+                         "examples/python/sod.py is installed")
 
         # The examples, as a project of their own against the prefix.
         src = os.path.join(prefix, "share", "sphark", "examples", "embed")
