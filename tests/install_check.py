@@ -22,7 +22,7 @@ EXAMPLES = {
     "ode_arkode": [["-ts_type", "arkode"],
                    ["-ts_type", "cvode"], ["-ts_type", "rk"],
                    ["-ts_type", "arkode", "-arkode_erk_table", "ARKODE_DORMAND_PRINCE_7_4_5"]],
-    "custom_scene": [[], ["-ts_type", "rk"]],
+    "custom_scene": [[], ["-ts_type", "rk"], ["-ts_type", "basicsymplectic", "-sph_cfl", "0.2", "-energy_tol", "4e-3"]],
     "coupled": [[], ["-ts_type", "rk", "-g", "2", "-tau", "0.05"], ["-ts_type", "cvode"]],
 }
 

@@ -55,49 +55,52 @@ int main(int argc, char **argv) {
   PetscOptionsEnd();
   PetscCheck(forcing.tau > 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-tau must be positive");
 
-  // The problem: physics from -sph_*, particles from the scene, plus the user's term.
-  sphark::Problem problem;
-  PetscCall(problem.SetFromOptions());
-  PetscCall(problem.SetPhysicsFromOptions());
-  PetscCall(problem.SetScene(scene));
-  PetscCall(problem.SetParticlesFromScene());
-  PetscCall(problem.SetUp());
-  PetscCall(problem.AddTerm(FieldAndDrag, &forcing));
-  Vec Y;
-  PetscCall(problem.CreateState(&Y));
-  sphark::ProblemTotals start;
-  PetscCall(problem.Totals(Y, &start));
+  bool ok = false;
+  {  // the Problem and PETSc objects end before PetscFinalize
+    // The problem: physics from -sph_*, particles from the scene, plus the user's term.
+    sphark::Problem problem;
+    PetscCall(problem.SetFromOptions());
+    PetscCall(problem.SetPhysicsFromOptions());
+    PetscCall(problem.SetScene(scene));
+    PetscCall(problem.SetParticlesFromScene());
+    PetscCall(problem.SetUp());
+    PetscCall(problem.AddTerm(FieldAndDrag, &forcing));
+    Vec Y;
+    PetscCall(problem.CreateState(&Y));
+    sphark::ProblemTotals start;
+    PetscCall(problem.Totals(Y, &start));
 
-  // The user's TS.
-  TS ts;
-  PetscCall(TSCreate(PETSC_COMM_WORLD, &ts));
-  PetscCall(problem.SetUpTS(ts, Y));
-  PetscCall(TSSetMaxTime(ts, 0.1));
-  PetscCall(TSSetTolerances(ts, 1e-9, nullptr, 1e-9, nullptr));
-  PetscCall(TSSetFromOptions(ts));
-  PetscCall(TSSolve(ts, Y));
+    // The user's TS.
+    TS ts;
+    PetscCall(TSCreate(PETSC_COMM_WORLD, &ts));
+    PetscCall(problem.SetUpTS(ts, Y));
+    PetscCall(TSSetMaxTime(ts, 0.1));
+    PetscCall(TSSetTolerances(ts, 1e-8, nullptr, 1e-8, nullptr));
+    PetscCall(TSSetFromOptions(ts));
+    PetscCall(TSSolve(ts, Y));
 
-  PetscReal t;
-  TSType type;
-  PetscInt steps;
-  PetscCall(TSGetSolveTime(ts, &t));
-  PetscCall(TSGetType(ts, &type));
-  PetscCall(TSGetStepNumber(ts, &steps));
-  sphark::ProblemTotals end;
-  PetscCall(problem.Totals(Y, &end));
-  const double M = start.mass, s = M * forcing.g * forcing.tau;
-  const double exact = s + (start.momentum[0] - s) * std::exp(-(t - problem.start_time()) / forcing.tau);
-  const double err = std::fabs(end.momentum[0] - exact) / std::fabs(s);
-  PetscCall(PetscPrintf(PETSC_COMM_WORLD,
-                        "%s with g = %g, tau = %g, TS %s: t = %g, %" PetscInt_FMT " steps; momentum %.12g, "
-                        "exact %.12g, relative error %.3e; transverse momentum %.3e\n",
-                        scene, forcing.g, forcing.tau, type, (double)t, steps, end.momentum[0], exact, err,
-                        std::hypot(end.momentum[1], end.momentum[2])));
-  const bool ok = err <= check_tol && std::hypot(end.momentum[1], end.momentum[2]) <= 1e-12 * M;
-  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%s: momentum error %s -check_tol %g\n", ok ? "PASS" : "FAIL",
-                        ok ? "within" : "above", (double)check_tol));
-  PetscCall(TSDestroy(&ts));
-  PetscCall(VecDestroy(&Y));
+    PetscReal t;
+    TSType type;
+    PetscInt steps;
+    PetscCall(TSGetSolveTime(ts, &t));
+    PetscCall(TSGetType(ts, &type));
+    PetscCall(TSGetStepNumber(ts, &steps));
+    sphark::ProblemTotals end;
+    PetscCall(problem.Totals(Y, &end));
+    const double M = start.mass, s = M * forcing.g * forcing.tau;
+    const double exact = s + (start.momentum[0] - s) * std::exp(-(t - problem.start_time()) / forcing.tau);
+    const double err = std::fabs(end.momentum[0] - exact) / std::fabs(s);
+    PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                          "%s with g = %g, tau = %g, TS %s: t = %g, %" PetscInt_FMT " steps; momentum %.12g, "
+                          "exact %.12g, relative error %.3e; transverse momentum %.3e\n",
+                          scene, forcing.g, forcing.tau, type, (double)t, steps, end.momentum[0], exact, err,
+                          std::hypot(end.momentum[1], end.momentum[2])));
+    ok = err <= check_tol && std::hypot(end.momentum[1], end.momentum[2]) <= 1e-12 * M;
+    PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%s: momentum error %s -check_tol %g\n", ok ? "PASS" : "FAIL",
+                          ok ? "within" : "above", (double)check_tol));
+    PetscCall(TSDestroy(&ts));
+    PetscCall(VecDestroy(&Y));
+  }
   PetscCall(PetscFinalize());
   return ok ? 0 : 1;
 }

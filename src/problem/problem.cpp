@@ -34,6 +34,9 @@ double BytesPerParticle(const HydroOptions &ho, int dim) {
 double ProblemBytesPerParticle(const HydroOptions &ho, int dim) { return BytesPerParticle(ho, dim); }
 
 Problem::Impl::~Impl() {
+  PetscBool finalised = PETSC_FALSE;
+  (void)PetscFinalized(&finalised);
+  if (finalised) return;  // a Problem outliving PetscFinalize: nothing left to free
   (void)FreeTSObjects();
   (void)VecDestroy(&templ);
 }
