@@ -22,6 +22,7 @@
 #include "sphark/hydro.hpp"
 #include "sphark/hydro_snapshot.hpp"
 #include "sphark/integrators.hpp"
+#include "sphark/multirate.hpp"
 #include "sphark/particle_checks.hpp"
 #include "sphark/problem.hpp"
 #include "sphark/progress.hpp"
@@ -575,6 +576,18 @@ PetscErrorCode RunHydroChecked() {
                         " F evaluations, relative energy change %.3e, wall time %.3f s\n",
                         st.steps, st.rejected, c.problem.hydro().rhs_calls(), (e1 - e0) / std::fabs(e0),
                         end - c.start));
+  {
+    MultirateStats ms;
+    PetscBool mri;
+    PetscCall(GetMultirateStats(c.ts, &ms, &mri));
+    if (mri)
+      PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                            "Multirate: %lld particle updates, %lld slow steps (%lld redone), "
+                            "%lld fast steps, mean fast class %.1f particles\n",
+                            (long long)ms.particle_updates, (long long)ms.slow_steps,
+                            (long long)ms.redone, (long long)ms.fast_steps,
+                            ms.slow_steps ? (double)ms.fast_particle_steps / ms.slow_steps : 0.0));
+  }
   PetscInt jac_evaluations, jac_colours, jac_rebuilds;
   c.problem.ColouringStats(&jac_evaluations, &jac_colours, &jac_rebuilds);
   if (jac_evaluations > 0)
