@@ -51,7 +51,10 @@ namespace sphark {
 // The multirate settings (the -mr_* options).
 struct MultirateOptions {
   PetscInt levels = 2;          // -mr_levels: fast step >= slow step / 2^levels
-  PetscInt limiter = 2;         // -mr_limiter: at most this many levels slower than a neighbour
+  // -mr_limiter: at most this many levels slower than a neighbour. 1 by measurement: on Sedov
+  // 3-D at 32^3 it gives 2.7 M particle updates and no redone step, against 4.1 M and 7 of 11
+  // redone with 2 (the neighbours of the fast class join it before the shock reaches them).
+  PetscInt limiter = 1;
   char coupling[64] = "ARKODE_MRI_GARK_ERK33a";      // -mr_coupling: MRIStep coupling table
   char fast_table[64] = "ARKODE_BOGACKI_SHAMPINE_4_2_3";  // -mr_fast_table: inner ERK table
   double dt_max = 0;            // -mr_dt_max: cap of the slow step (0: none)
