@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -196,6 +197,55 @@ TEST_F(ProblemTest, ArraysAndUserTerm) {
   EXPECT_NEAR(tot.momentum[0], g * t, 1e-12);
   TSDestroy(&ts);
   VecDestroy(&Y);
+}
+
+// The library's monitor: snapshots at the start, at the first step end at or after each multiple
+// of snapshot_dt, and at the end; each at the time it says.
+TEST_F(ProblemTest, MonitorWritesSnapshotsOnSchedule) {
+  Options("sod1d", "-scene_n 198 -ts_type rk");
+  char tmpl[] = "/tmp/sphark_monitor_XXXXXX";
+  ASSERT_NE(mkdtemp(tmpl), nullptr);
+  const std::string dir = tmpl;
+  {
+    sphark::Problem problem;
+    ASSERT_EQ(problem.SetPhysicsFromOptions(), 0);
+    ASSERT_EQ(problem.SetScene("sod1d"), 0);
+    ASSERT_EQ(problem.SetParticlesFromScene(), 0);
+    ASSERT_EQ(problem.SetUp(), 0);
+    Vec Y;
+    TS ts;
+    ASSERT_EQ(problem.CreateState(&Y), 0);
+    ASSERT_EQ(TSCreate(PETSC_COMM_WORLD, &ts), 0);
+    ASSERT_EQ(problem.SetUpTS(ts, Y), 0);
+    sphark::ProblemMonitorOptions mo;
+    mo.every = 0;
+    mo.snapshot_dir = dir;
+    mo.snapshot_dt = 0.05;
+    ASSERT_EQ(problem.SetMonitor(ts, mo), 0);
+    ASSERT_EQ(TSSetFromOptions(ts), 0);
+    ASSERT_EQ(TSSolve(ts, Y), 0);
+    TSDestroy(&ts);
+    VecDestroy(&Y);
+  }
+  sphark::HydroOptions ho;
+  ASSERT_EQ(sphark::HydroOptionsFromCommandLine(&ho), 0);
+  std::vector<double> times;
+  for (int k = 0; k < 10; ++k) {
+    char name[64];
+    std::snprintf(name, sizeof name, "/sod1d_%04d.hdf5", k);
+    if (!std::filesystem::exists(dir + name)) break;
+    sphark::HydroInitialState s;
+    ASSERT_EQ(sphark::HydroInitialStateRead(dir + name, ho, &s), 0);
+    times.push_back(s.parts.time);
+  }
+  std::filesystem::remove_all(dir);
+  ASSERT_EQ(times.size(), 5u);  // t = 0, >= 0.05, >= 0.1, >= 0.15, 0.2
+  EXPECT_EQ(times[0], 0.0);
+  for (int k = 1; k < 4; ++k) {
+    EXPECT_GE(times[k], 0.05 * k * (1 - 1e-12));
+    EXPECT_LT(times[k], 0.05 * k + 0.01);  // the step end right after it (steps ~1e-3 here)
+  }
+  EXPECT_DOUBLE_EQ(times[4], 0.2);
 }
 
 // A TS given SetUpTS but not TSSetFromOptions: a clear error at the first evaluation.
