@@ -162,8 +162,10 @@ if(SPHARK_PYTHON_BINDINGS)
   endif()
   if(Python3_FOUND AND pybind11_FOUND AND SPHARK_PETSC4PY_RESULT EQUAL 0)
     pybind11_add_module(sphark_python NO_EXTRAS ${PROJECT_SOURCE_DIR}/python/sphark_module.cpp)
+    # Installed in LIBDIR/python3/dist-packages: a shared libsphark is found two folders up.
     set_target_properties(sphark_python PROPERTIES OUTPUT_NAME sphark
-                          LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
+                          LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python
+                          INSTALL_RPATH "$ORIGIN/../..")
     target_include_directories(sphark_python SYSTEM PRIVATE ${SPHARK_PETSC4PY_INCLUDE})
     target_link_libraries(sphark_python PRIVATE sphark)
     set(SPHARK_PYTHON_DIR ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages)

@@ -103,7 +103,10 @@ def main():
         checks.check(rc == 0, "ode_arkode builds with `c++ ode_arkode.cpp $(pkg-config --cflags --libs sphark)`" +
                      ("" if rc == 0 else ":\n" + " ".join(cmd) + "\n" + out[-3000:]))
         if rc == 0:
-            rc, out = run([pc_exe, "-ts_type", "arkode"], env=env)
+            # A shared libsphark is found through LD_LIBRARY_PATH (sphark.pc sets no run path).
+            libdir = os.path.dirname(os.path.dirname(pcs[0]))
+            renv = dict(env, LD_LIBRARY_PATH=libdir + os.pathsep + env.get("LD_LIBRARY_PATH", ""))
+            rc, out = run([pc_exe, "-ts_type", "arkode"], env=renv)
             checks.check(rc == 0 and "PASS" in out, "the pkg-config build runs: " + out.strip()[-300:])
     checks.finish()
 
