@@ -8,17 +8,21 @@ The criterion for a default: the fewest F for which the time-integration error s
 10% of the spatial error at every resolution of the study.
 
 Problems (the options files in options/, at the resolutions given):
+  Sod 1-D     N = 900, 3600      L1(rho) over |x - 1| < 0.5
   Sod 3-D     nL = 24, 32, 40    L1(rho) over |x - 1| < 0.5
   Sedov 3-D   n = 32, 48         L1(rho) over all particles
   sound 3-D   n = 32             L1(v_x) / (c A) over all particles
   KH 2-D      n = 128            relative error of the mode amplitude at t = 1.5
+  and, at their shipped resolutions, the sound wave in 1-D and 2-D, Noh in 1-D, 2-D and 3-D,
+  Sedov 2-D, the Gresho vortex (L1(v_phi)) and the square (edge_rms).
 The reference is ARKODE's Bogacki-Shampine pair at rtol = atol = 1e-6 and CFL 0.3 (the defaults
 before this study; its own time error is checked against Dormand-Prince at rtol 1e-8 at the
 smallest Sod resolution). Wall times are printed but are not the criterion: runs may share the
 machine.
 
-Usage: bench/defaults_study.py [EXE] [OUTDIR] [--quick] [--only=NAME ...]   (from the repository root;
-       --only=Sedov runs the problems whose name contains "Sedov")
+Usage: bench/defaults_study.py [EXE] [OUTDIR] [--quick] [--only=NAME ...] [--candidates=NAME ...]   (from the repository root;
+       --only=Sedov runs the problems whose name contains "Sedov";
+       --candidates=BS3 the candidates whose name contains "BS3")
 Writes OUTDIR/defaults_study.csv. Figures, not a test.
 """
 import csv
@@ -37,6 +41,7 @@ exe = args[0] if args else "build/sphark"
 out = args[1] if len(args) > 1 else "out/defaults_study"
 quick = "--quick" in sys.argv
 only = [a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("--only=")]
+cands_only = [a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("--candidates=")]
 root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 os.makedirs(out, exist_ok=True)
 
@@ -68,6 +73,8 @@ def sod_window(f):
 
 PROBLEMS = [
     # name, options file, extra args, exact-error key, field, component, selection, scale
+    ("Sod 1-D N 900", "sod1d.opts", ["-scene_n", "900"], "L1(rho)", "Density", None, sod_window),
+    ("Sod 1-D N 3600", "sod1d.opts", ["-scene_n", "3600"], "L1(rho)", "Density", None, sod_window),
     ("Sod 3-D nL 24", "sod3d.opts", ["-scene_nl", "24"], "L1(rho)", "Density", None, sod_window),
     ("Sod 3-D nL 32", "sod3d.opts", ["-scene_nl", "32"], "L1(rho)", "Density", None, sod_window),
     ("Sod 3-D nL 40", "sod3d.opts", ["-scene_nl", "40"], "L1(rho)", "Density", None, sod_window),
@@ -75,6 +82,15 @@ PROBLEMS = [
     ("Sedov 3-D n 48", "sedov3d.opts", ["-scene_n", "48"], "L1(rho)", "Density", None, None),
     ("sound 3-D n 32", "soundwave3d.opts", ["-scene_n", "32"], "L1(v)/cA", "Velocities", 0, None),
     ("KH 2-D n 128", "kh2d.opts", ["-scene_n", "128"], "mode_amplitude", None, None, None),
+    # The other explicit scenes, at their shipped resolutions.
+    ("sound 1-D", "soundwave1d.opts", [], "L1(v)/cA", "Velocities", 0, None),
+    ("sound 2-D", "soundwave2d.opts", [], "L1(v)/cA", "Velocities", 0, None),
+    ("Noh 1-D", "noh1d.opts", [], "L1(rho)", "Density", None, None),
+    ("Noh 2-D", "noh2d.opts", [], "L1(rho)", "Density", None, None),
+    ("Noh 3-D", "noh3d.opts", [], "L1(rho)", "Density", None, None),
+    ("Sedov 2-D", "sedov2d.opts", [], "L1(rho)", "Density", None, None),
+    ("Gresho 2-D", "gresho.opts", [], "L1(v_phi)", "Velocities", None, None),
+    ("square 2-D", "square2d.opts", [], "edge_rms", "Density", None, None),
 ]
 if only:
     PROBLEMS = [p for p in PROBLEMS if any(o in p[0] for o in only)]
@@ -142,7 +158,7 @@ with tempfile.TemporaryDirectory() as tmp:
             q_ref, sel = field(ref["snapshot"], fname, comp, select)
         print(f"\n{pname}: reference {ref['F']} F, {ref['steps']} steps, {key} = {e_space:.4g}, "
               f"|dE/E| {abs(ref['energy']):.2g}, wall {ref['wall']:.1f} s", flush=True)
-        cands = list(CANDIDATES)
+        cands = [c for c in CANDIDATES if not cands_only or any(o in c[0] for o in cands_only)]
         if pname == PROBLEMS[0][0]:
             cands.append(("DP5 rtol 1e-8 CFL 0.3 (checks the reference)",
                           ["-ts_type", "arkode", "-arkode_erk_table", "ARKODE_DORMAND_PRINCE_7_4_5",

@@ -8,8 +8,9 @@ Resume bounds checked (max over particles and fields of |a - b| / max |b|, final
                 rk (basic adaptor), basicsymplectic (the leapfrog)
   1e-10         arkode -arkode_imex (the preconditioner is rebuilt at the resume point;
                 measured 2e-12)
-  1e-2          cvode (CVODE's Nordsieck history cannot be restored: it restarts at order 1;
-                measured 2e-3 at the shock of the Sod tube), and its L1 errors within 2 %
+  1e-2          cvode at rtol = atol = 1e-6, CFL 0.3 (CVODE's Nordsieck history cannot be
+                restored: it restarts at order 1; measured 2e-3 at the shock of the Sod tube),
+                and its L1 errors within 2 %
 
 Usage: script_restart.py SPHARK_EXE SOURCE_DIR
 """
@@ -125,9 +126,10 @@ with tempfile.TemporaryDirectory() as tmp:
     loose = ("-sph_cfl", "2", "-ts_rtol", "1e-4", "-ts_atol", "1e-4")  # error control active
     kill_and_resume(tmp, "arkode", "sod1d", sod + loose, 0.0)
     kill_and_resume(tmp, "arkode_fixed", "sod1d", sod + ("-arkode_fixed_dt", "2e-4"), 0.0)
-    kill_and_resume(tmp, "leapfrog", "sod1d", sod + ("-ts_type", "basicsymplectic"), 0.0)
+    kill_and_resume(tmp, "leapfrog", "sod1d", sod + ("-ts_type", "basicsymplectic", "-sph_cfl", "0.3"), 0.0)
     kill_and_resume(tmp, "rk", "sod1d", sod + loose + ("-ts_type", "rk"), 0.0)
-    res = kill_and_resume(tmp, "cvode", "sod1d", sod + ("-ts_type", "cvode"), 1e-2)
+    res = kill_and_resume(tmp, "cvode", "sod1d", sod + ("-ts_type", "cvode", "-ts_rtol", "1e-6", "-ts_atol", "1e-6",
+                                                         "-sph_cfl", "0.3"), 1e-2)
     if res:
         ra, rb = res
         ok = all(abs(ra["final"][k] - rb["final"][k]) <= 0.02 * rb["final"][k] for k in rb["final"])

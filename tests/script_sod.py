@@ -45,10 +45,13 @@ with tempfile.TemporaryDirectory() as tmp:
           f"{base['steps']} steps, {base['fevals']} F evaluations")
     check(base["l1_rho"] < 0.004, f"L1(rho) = {base['l1_rho']:.5f} < 0.004 at t = 0.2, N = 900")
 
-    # 2. Every integrator family within 20% of the default's L1.
+    # 2. Every integrator family within 20% of the default's L1, each at settings that make
+    # its time error small (the options file's CFL 0.8 and rtol 1e-2 are measured for ARKODE's
+    # default pair; the leapfrog is not stable at CFL 0.8, CVODE's error estimate too loose).
+    tight = ["-ts_rtol", "1e-6", "-ts_atol", "1e-6", "-sph_cfl", "0.3"]
     for family in [["-ts_type", "cvode"], ["-ts_type", "rk"], ["-ts_type", "ssp"],
                    ["-ts_type", "basicsymplectic"], ["-ts_type", "arkode", "-arkode_order", "5"]]:
-        r = run(*family, folder=tmp)
+        r = run(*family, *tight, folder=tmp)
         good = ok_run(r) and abs(r["l1_rho"] / base["l1_rho"] - 1) < 0.2
         check(good, f"{' '.join(family)}: L1(rho) {r.get('l1_rho', float('nan')):.5f} within 20% of the default"
               + ("" if ok_run(r) else ": " + r["log"][-400:]))
