@@ -20,9 +20,10 @@ before this study; its own time error is checked against Dormand-Prince at rtol 
 smallest Sod resolution). Wall times are printed but are not the criterion: runs may share the
 machine.
 
-Usage: bench/defaults_study.py [EXE] [OUTDIR] [--quick] [--only=NAME ...] [--candidates=NAME ...]   (from the repository root;
+Usage: bench/defaults_study.py [EXE] [OUTDIR] [--quick] [--only=NAME ...] [--candidates=NAME ...] [-- OPTIONS...]   (from the repository root;
        --only=Sedov runs the problems whose name contains "Sedov";
-       --candidates=BS3 the candidates whose name contains "BS3")
+       --candidates=BS3 the candidates whose name contains "BS3"; options after "--" go to every
+       run, e.g. -- -sph_eta 2.4)
 Writes OUTDIR/defaults_study.csv. Figures, not a test.
 """
 import csv
@@ -36,12 +37,15 @@ import tempfile
 import h5py
 import numpy as np
 
-args = [a for a in sys.argv[1:] if not a.startswith("--")]
+argv = sys.argv[1:]
+common = argv[argv.index("--") + 1:] if "--" in argv else []  # options for every run
+argv = argv[:argv.index("--")] if "--" in argv else argv
+args = [a for a in argv if not a.startswith("--")]
 exe = args[0] if args else "build/sphark"
 out = args[1] if len(args) > 1 else "out/defaults_study"
-quick = "--quick" in sys.argv
-only = [a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("--only=")]
-cands_only = [a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("--candidates=")]
+quick = "--quick" in argv
+only = [a.split("=", 1)[1] for a in argv if a.startswith("--only=")]
+cands_only = [a.split("=", 1)[1] for a in argv if a.startswith("--candidates=")]
 root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 os.makedirs(out, exist_ok=True)
 
@@ -53,8 +57,10 @@ CANDIDATES = [
     ("RK4 CFL 1.5", ["-ts_type", "rk", "-ts_rk_type", "4", "-sph_cfl", "1.5"]),
     ("SSP RK(10,4) CFL 2", ["-ts_type", "ssp", "-ts_ssp_type", "rk104", "-sph_cfl", "2"]),
     # Error-controlled steps with the CFL limit as a cap.
+    ("BS3 rtol 1e-2 CFL 0.5", ["-ts_type", "arkode", "-ts_rtol", "1e-2", "-ts_atol", "1e-2", "-sph_cfl", "0.5"]),
     ("BS3 rtol 1e-2 CFL 0.6", ["-ts_type", "arkode", "-ts_rtol", "1e-2", "-ts_atol", "1e-2", "-sph_cfl", "0.6"]),
     ("BS3 rtol 1e-2 CFL 0.8", ["-ts_type", "arkode", "-ts_rtol", "1e-2", "-ts_atol", "1e-2", "-sph_cfl", "0.8"]),
+    ("BS3 rtol 1e-2 CFL 0.7", ["-ts_type", "arkode", "-ts_rtol", "1e-2", "-ts_atol", "1e-2", "-sph_cfl", "0.7"]),
     ("BS3 rtol 1e-2 CFL 1.0", ["-ts_type", "arkode", "-ts_rtol", "1e-2", "-ts_atol", "1e-2", "-sph_cfl", "1.0"]),
     ("BS3 rtol 1e-3 CFL 0.8", ["-ts_type", "arkode", "-ts_rtol", "1e-3", "-ts_atol", "1e-3", "-sph_cfl", "0.8"]),
     ("CVODE rtol 1e-3 CFL 0.6", ["-ts_type", "cvode", "-ts_rtol", "1e-3", "-ts_atol", "1e-3", "-sph_cfl", "0.6"]),
@@ -104,7 +110,7 @@ DONE = re.compile(r"Done: (\d+) steps, (\d+) rejected, (\d+) F evaluations, rela
 def run(opts, extra, folder):
     shutil.rmtree(folder, ignore_errors=True)  # a fresh folder: only this run's snapshots
     cmd = [exe, "run", "-options_file", os.path.join(root, "options", opts), "-snapshot_dir", folder,
-           "-sph_progress", "0", *extra]
+           "-sph_progress", "0", *common, *extra]
     p = subprocess.run(cmd, capture_output=True, text=True)
     if p.returncode:
         return None, " ".join(cmd) + "\n" + (p.stdout + p.stderr)[-800:]

@@ -6,8 +6,8 @@ For each case the options file is run as shipped, and again with a tight referen
 (Dormand-Prince 5(4) at rtol = atol = 1e-8, CFL 0.3) from the same initial condition. The time
 error is the mean |q - q_ref| over the scored particles, the spatial error the reference's error
 against the exact solution in the same norm; the bound is the documented criterion, 10%.
-Measured ratios: Sod 1-D N 900 0.027, Sod 3-D nL 12 0.096 (the coarsest 3-D lattice, the fewest
-steps: 0.068 / 0.055 / 0.046 at nL 24 / 32 / 40, bench/defaults_study.py), sound 2-D 32^2 0.076.
+Measured ratios: Sod 1-D N 900 0.027, Sod 3-D nL 12 0.072 (CFL 0.7, eta 2.4; 0.056 at nL 24,
+bench/defaults_study.py), sound 2-D 32^2 0.076.
 A change of the scheme that moves these is a reason to measure the defaults again.
 
 Usage: script_defaults.py SPHARK_EXE SOURCE_DIR
