@@ -7,7 +7,7 @@ For each case the options file is run as shipped, and again with a tight referen
 error is the mean |q - q_ref| over the scored particles, the spatial error the reference's error
 against the exact solution in the same norm; the bound is the documented criterion, 10%.
 Measured ratios: Sod 1-D N 900 0.027, Sod 3-D nL 12 0.072 (CFL 0.7, eta 2.4; 0.056 at nL 24,
-bench/defaults_study.py), sound 2-D 32^2 0.076.
+bench/defaults_study.py), sound 2-D 32^2 0.044 in rho and 0.07 in v (CFL 0.5).
 A change of the scheme that moves these is a reason to measure the defaults again.
 
 Usage: script_defaults.py SPHARK_EXE SOURCE_DIR
@@ -36,7 +36,7 @@ def final_field(folder, name):
         order = np.argsort(f["PartType0/ParticleIDs"][:])
         x = f["PartType0/Coordinates"][:, 0][order]
         q = f["PartType0/" + name][:][order]
-    return x, q
+    return x, (q[:, 0] if q.ndim == 2 else q)  # vectors: the x component
 
 
 def sod_window(x):
@@ -52,7 +52,8 @@ CASES = [
     ("Sod 1-D N 900", "sod1d", ["-scene_n", "900"], "Density", "L1(rho)", 1.0, sod_window),
     ("Sod 3-D nL 12", "sod3d", ["-scene_nl", "12"], "Density", "L1(rho)", 1.0, sod_window),
     # The sound wave's density perturbation is A = 1e-4: errors in units of A.
-    ("sound 2-D 32^2", "soundwave2d", [], "Density", "L1(rho)/A", 1e4, everywhere),
+    ("sound 2-D 32^2, rho", "soundwave2d", [], "Density", "L1(rho)/A", 1e4, everywhere),
+    ("sound 2-D 32^2, v", "soundwave2d", [], "Velocities", "L1(v)/cA", 1e4, everywhere),
 ]
 
 with tempfile.TemporaryDirectory() as tmp:

@@ -16,12 +16,14 @@ import tempfile
 import h5py
 import numpy as np
 
-from sphark_testing import Checks, SceneRunner, last
+from sphark_testing import CODE_DEFAULTS, Checks, SceneRunner, last
 
 EXE, SRC = sys.argv[1], sys.argv[2]
 checks = Checks()
 check = checks.check
-run = SceneRunner(EXE, SRC)
+# The Sod tube at the code's integrator settings (its bounds were measured there), not at its
+# options file's, which are tuned for ARKODE's default pair.
+run = SceneRunner(EXE, SRC, base=CODE_DEFAULTS, scenes={"sod1d"})
 
 
 def final_snapshot(folder, scene):

@@ -69,13 +69,14 @@ with tempfile.TemporaryDirectory() as tmp:
         e0 = sw[64]["first"].get("L1(rho)/A", float("nan"))
         check(e0 < 0.0015,
               f"soundwave1d n = 64, t = 0: L1(rho)/A = {e0:.4g} < 0.0015 (the IC is the wave)")
-        # The time error is negligible: 100x tighter tolerances change L1(v) by < 1%
+        # The time error is negligible: a tight adaptive run changes L1(v) by < 1%
         # (measured 0.001%).
-        tight = run("soundwave1d", "-scene_n", "64", "-ts_rtol", "1e-10", "-ts_atol", "1e-12",
+        tight = run("soundwave1d", "-scene_n", "64", "-ts_type", "arkode", "-ts_rtol", "1e-10",
+                    "-ts_atol", "1e-12", "-sph_cfl", "0.3",
                     folder=os.path.join(tmp, "swt"))
         et = tight["final"].get("L1(v)/cA", float("nan"))
         check(ok_run(tight, "L1(v)/cA") and abs(et / e64 - 1) < 0.01,
-              f"soundwave1d: -ts_rtol 1e-10 L1(v)/cA {et:.6g} within 1% of {e64:.6g} "
+              f"soundwave1d: ARKODE at rtol 1e-10 L1(v)/cA {et:.6g} within 1% of {e64:.6g} "
               "(time error negligible)")
         # Linear regime and amplitude normalisation: A = 1e-3 within 2% of A = 1e-4
         # (measured 0.05%).

@@ -55,15 +55,24 @@ def parse_run(returncode, out):
     return res
 
 
-class SceneRunner:
-    """run(scene, *args, folder=..., timeout=...) runs `sphark run -options_file options/SCENE.opts`."""
+# The integrator settings of a run without an options file (the code's defaults): tests that
+# compare integrator families, or whose bounds were measured at a small time error, run at these
+# rather than at the options files' settings (tuned for ARKODE's default pair).
+CODE_DEFAULTS = ("-ts_rtol", "1e-6", "-ts_atol", "1e-6", "-sph_cfl", "0.3")
 
-    def __init__(self, exe, src):
-        self.exe, self.src = exe, src
+
+class SceneRunner:
+    """run(scene, *args, folder=..., timeout=...) runs `sphark run -options_file options/SCENE.opts`;
+    `base` options (e.g. CODE_DEFAULTS) go before each run's own, for the scenes in `scenes`
+    (every scene if None)."""
+
+    def __init__(self, exe, src, base=(), scenes=None):
+        self.exe, self.src, self.base, self.scenes = exe, src, tuple(base), scenes
 
     def __call__(self, scene, *args, folder, timeout=600):
+        base = self.base if self.scenes is None or scene in self.scenes else ()
         cmd = [self.exe, "run", "-options_file", os.path.join(self.src, "options", scene + ".opts"),
-               "-snapshot_dir", folder, "-sph_progress", "0", "-snapshot_overwrite", *args]
+               "-snapshot_dir", folder, "-sph_progress", "0", "-snapshot_overwrite", *base, *args]
         p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
         return parse_run(p.returncode, p.stdout + p.stderr)
 
