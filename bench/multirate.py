@@ -56,9 +56,12 @@ CASES = {
     "sedov48": ("sedov3d.opts", ["-scene_n", "48", "-sph_gamma", "1.4"], 48 ** 3),
     "noh3d": ("noh3d.opts", [], None),
 }
-METHODS = {"arkode (single rate)": ["-ts_type", "arkode"],
-           "mri (two classes)": ["-ts_type", "mri"],
-           "kdkbins (time bins)": ["-ts_type", "kdkbins"],
+# Every method at the settings its figures in docs/multirate.md were taken with (the issue's
+# "shipped options": arkode at rtol = atol = 1e-6, CFL 0.3), not the scene file's own integrator
+# defaults (cvode at 1e-3, CFL 0.8), which a leapfrog on time bins cannot take.
+METHODS = {"arkode (single rate)": ["-ts_type", "arkode", "-ts_rtol", "1e-6", "-ts_atol", "1e-6", "-sph_cfl", "0.3"],
+           "mri (two classes)": ["-ts_type", "mri", "-sph_cfl", "0.3"],
+           "kdkbins (time bins)": ["-ts_type", "kdkbins", "-sph_cfl", "0.3"],
            "kdkbins -sph_cfl 0.1": ["-ts_type", "kdkbins", "-sph_cfl", "0.1"]}
 
 
