@@ -71,8 +71,8 @@ class ProblemTest : public ::testing::Test {
 
   // `sphark run` with the same options: its last snapshot.
   static void SolveWithProgram(const std::string &scene, const std::string &extra, FinalState *out) {
-    char tmpl[] = "/tmp/sphark_problem_XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl), nullptr);
+    std::string tmpl = (std::filesystem::temp_directory_path() / "sphark_problem_XXXXXX").string();
+    ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
     const std::string dir = tmpl;
     const std::string cmd = std::string(SPHARK_EXE) + " run -options_file " + SPHARK_SOURCE_DIR +
                             "/options/" + scene + ".opts " + extra + " -snapshot_dt 0 -sph_progress 0" +
@@ -203,8 +203,8 @@ TEST_F(ProblemTest, ArraysAndUserTerm) {
 // of snapshot_dt, and at the end; each at the time it says.
 TEST_F(ProblemTest, MonitorWritesSnapshotsOnSchedule) {
   Options("sod1d", "-scene_n 198 -ts_type rk");
-  char tmpl[] = "/tmp/sphark_monitor_XXXXXX";
-  ASSERT_NE(mkdtemp(tmpl), nullptr);
+  std::string tmpl = (std::filesystem::temp_directory_path() / "sphark_monitor_XXXXXX").string();
+  ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
   const std::string dir = tmpl;
   {
     sphark::Problem problem;
