@@ -61,9 +61,11 @@ target_compile_options(sphark PRIVATE -Wall -Wextra -Wpedantic -fno-math-errno)
 target_compile_options(sphark PUBLIC -ffp-contract=off)  # also for the inline code of the headers
 # The pair loops: comparisons and selects may be computed for every lane (no FP traps are
 # assumed: the loops never compute on padding, and no lane divides by zero), so they vectorise.
+file(GLOB_RECURSE SPHARK_SCHEME_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/physics/schemes/*.cpp)
 set_source_files_properties(
   ${PROJECT_SOURCE_DIR}/src/physics/hydro_forces.cpp
   ${PROJECT_SOURCE_DIR}/src/physics/hydro_smoothing_length.cpp
+  ${SPHARK_SCHEME_SOURCES}
   PROPERTIES COMPILE_OPTIONS "-fno-trapping-math")
 if(SPHARK_NATIVE)
   target_compile_options(sphark PUBLIC -march=native)

@@ -140,8 +140,10 @@ class Hydro {
   void BindForcePass();
   template <int D, class Profile>
   PetscErrorCode SolveSmoothingLengthT(PetscInt a, int thread, double h_guess);
+  // The schemes' force passes (src/physics/schemes/<scheme>/), one bound by BindForcePass.
+  void BindClassic();
   template <int D, class Profile>
-  void ForcePassT(const double *y, double *f);
+  void ClassicForcePassT(const double *y, double *f);
   template <int D, class Profile>
   void BalsaraT(const double *y);
   void ListCandidates(PetscInt a, int thread, double radius);

@@ -1,5 +1,5 @@
-// The traversal of the SPH right-hand side (include/sphark/hydro.hpp for the physics,
-// src/physics/hydro_iact.hpp for the pair arithmetic):
+// The orchestration of the SPH right-hand side (include/sphark/hydro.hpp for the physics, the
+// schemes' pair functions in src/physics/schemes/<scheme>/):
 //
 //   1. wrap positions into the box (a copy; Y is never changed); keep the Verlet (1967) lists
 //      of the last call if the skin criterion allows (include/sphark/verlet_list.hpp), else
@@ -29,7 +29,6 @@
 #include <utility>
 
 #include "kernels/kernel_fixed.hpp"
-#include "physics/hydro_iact.hpp"
 
 namespace sphark {
 

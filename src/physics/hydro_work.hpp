@@ -1,0 +1,45 @@
+// Helpers private to the passes of the SPH right-hand side (src/physics/*.cpp and the schemes'
+// passes in src/physics/schemes/): work-array growth, the parallel threshold, and the dispatch
+// of a pass to its compile-time kernel profile (src/kernels/kernel_fixed.hpp).
+#pragma once
+
+#include <petscsys.h>
+
+#include <cstddef>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "kernels/kernel_fixed.hpp"
+#include "sphark/kernel.hpp"
+
+namespace sphark {
+
+// Below this many particles the passes run on one thread: a parallel region costs more than it
+// saves.
+inline constexpr PetscInt kMinParallelForces = 4096;
+
+// Grows v to at least n elements (never shrinks: no clearing per call).
+template <class T>
+inline T *Room(std::vector<T> &v, size_t n) {
+  if (v.size() < n) v.resize(n);
+  return v.data();
+}
+
+// fn.template operator()<D, Profile>() for the kernel's table entry and dimension dim, the
+// profile a compile-time type: passes bind their instantiation once (at Hydro::Setup).
+template <class Fn>
+inline void DispatchKernel(const Kernel &kernel, int dim, Fn &&fn) {
+  const std::size_t index = &kernel.shape() - detail::KernelTable().data();
+  auto bind = [&]<int D, std::size_t... I>(std::integral_constant<int, D>, std::index_sequence<I...>) {
+    (void)((index == I ? (fn.template operator()<D, ProfileFor<I, D>>(), true) : false) || ...);
+  };
+  constexpr auto entries = std::make_index_sequence<kKernelTableSize>();
+  switch (dim) {
+    case 1: bind(std::integral_constant<int, 1>(), entries); break;
+    case 2: bind(std::integral_constant<int, 2>(), entries); break;
+    default: bind(std::integral_constant<int, 3>(), entries); break;
+  }
+}
+
+}  // namespace sphark

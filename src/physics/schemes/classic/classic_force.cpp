@@ -1,0 +1,76 @@
+// The classic scheme's force pass (-sph_scheme classic): per particle, its pairs
+// (CanonicalPairs) and the pair terms of src/physics/schemes/classic/classic_iact.hpp summed
+// in fixed lanes (ForEachPairLane, src/physics/force_traversal.hpp); then dY/dt of the particle.
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "kernels/kernel_fixed.hpp"
+#include "physics/force_traversal.hpp"
+#include "physics/hydro_work.hpp"
+#include "physics/schemes/classic/classic_iact.hpp"
+#include "sphark/hydro.hpp"
+
+namespace sphark {
+
+template <int D, class Profile>
+void Hydro::ClassicForcePassT(const double *y, double *f) {
+  const int bs = layout_.bs, lv = layout_.v;
+  const bool energy = layout_.HasEnergy(), continuity = layout_.HasDensity();
+  const bool conduction = energy && opts_.ac_alpha > 0;
+  const classic::Fields fields{xw_.data(),      y,
+                               aux_.rho.data(), aux_.sound_speed.data(),
+                               inv_h_.data(),   dwscale_.data(),
+                               pfac_.data(),    balsara_.data(),
+                               mass_.data(),    aux_.pressure.data(),
+                               energy_.data(),  bs,
+                               lv,              opts_.av_alpha,
+                               opts_.av_beta,   opts_.ac_alpha};
+  const MinimumImage mi(box_);
+  const Profile profile(kernel_);
+  const double *xw = xw_.data();
+#pragma omp parallel if (n_ >= kMinParallelForces)
+  {
+    ThreadWork &w = work_[omp_get_thread_num()];
+#pragma omp for schedule(dynamic, 64)
+    for (PetscInt a = 0; a < n_; ++a) {
+      const PetscInt *list = verlet_.begin(a);
+      const size_t len = verlet_.end(a) - list;
+      double *r = Room(w.list_r, len);
+      PetscInt *pb = Room(w.pair_b, LanePadded(len));
+      double *pr = Room(w.pair_r, LanePadded(len));
+      ListDistancesT<D>(box_, &xw[3 * (size_t)a], xw, list, len, r);
+      const size_t m = CanonicalPairs(a, list, r, len, inv_h_.data(), pb, pr);
+      const classic::Particle A = classic::Load<D>(fields, a);
+      classic::Sums s;
+      auto run = [&]<bool Conduction>() {
+        ForEachPairLane<D>(mi, xw, a, pb, pr, m, [&](int l, size_t b, double dx0, double dx1, double dx2, double rr) {
+          classic::Pair<D, Conduction>(fields, A, profile, b, dx0, dx1, dx2, rr, l, s);
+        });
+      };
+      if (conduction) run.template operator()<true>();
+      else run.template operator()<false>();
+      double *fa = &f[(size_t)a * bs];
+      const double *va = &y[(size_t)a * bs + lv];
+      const double acc[3] = {LaneTotal(s.ax), LaneTotal(s.ay), LaneTotal(s.az)};
+      for (int k = 0; k < D; ++k) {
+        fa[layout_.r + k] = va[k];
+        fa[lv + k] = acc[k];
+      }
+      if (continuity) fa[layout_.rho] = LaneTotal(s.dr);
+      if (energy) fa[layout_.e] = LaneTotal(s.de);
+      double v_sig = 2 * A.c;
+      for (int l = 0; l < kLanes; ++l) v_sig = std::max(v_sig, s.vsig[l]);
+      aux_.v_sig[a] = v_sig;
+    }
+  }
+}
+
+void Hydro::BindClassic() {
+  DispatchKernel(kernel_, box_.dim, [&]<int D, class Profile>() {
+    force_ = &Hydro::ClassicForcePassT<D, Profile>;
+  });
+}
+
+}  // namespace sphark
