@@ -16,6 +16,7 @@
 
 #include <petscsys.h>
 
+#include <cmath>
 #include <cstddef>
 
 #include "physics/hydro_geometry.hpp"
@@ -60,17 +61,14 @@ inline void ForEachPairLane(const MinimumImage &mi, const double *__restrict xw,
       const size_t c = blk + l;
       const size_t b = (size_t)pb[c];
       double dx0 = xa0 - xw[3 * b], dx1 = 0, dx2 = 0;
-      dx0 -= len0 * (double)(dx0 > half0);
-      dx0 += len0 * (double)(dx0 < -half0);
+      if (std::fabs(dx0) > half0) dx0 -= std::copysign(len0, dx0);
       if constexpr (D > 1) {
         dx1 = xa1 - xw[3 * b + 1];
-        dx1 -= len1 * (double)(dx1 > half1);
-        dx1 += len1 * (double)(dx1 < -half1);
+        if (std::fabs(dx1) > half1) dx1 -= std::copysign(len1, dx1);
       }
       if constexpr (D > 2) {
         dx2 = xa2 - xw[3 * b + 2];
-        dx2 -= len2 * (double)(dx2 > half2);
-        dx2 += len2 * (double)(dx2 < -half2);
+        if (std::fabs(dx2) > half2) dx2 -= std::copysign(len2, dx2);
       }
       term(l, b, dx0, dx1, dx2, pr[c]);
     }
