@@ -32,8 +32,10 @@ void Hydro::BindForcePass() {
 void Hydro::ParticleState(const double *y) {
   const int d = box_.dim, bs = layout_.bs;
   const bool ideal = opts_.eos == EquationOfState::kIdealGas;
-#pragma omp parallel for schedule(static) if (n_ >= kMinParallel)
-  for (PetscInt a = 0; a < n_; ++a) {
+  const PetscInt count = pass_count();
+#pragma omp parallel for schedule(static) if (count >= kMinParallel)
+  for (PetscInt i = 0; i < count; ++i) {
+    const PetscInt a = pass_particle(i);
     const double rho = aux_.rho[a];
     double p, c;
     if (ideal) {
@@ -64,11 +66,13 @@ void Hydro::BalsaraT(const double *y) {
   const Profile profile(kernel_);
   const MinimumImage mi(box_);
   const double *xw = xw_.data();
-#pragma omp parallel if (n_ >= kMinParallel)
+  const PetscInt count = pass_count();
+#pragma omp parallel if (count >= kMinParallel)
   {
     ThreadWork &w = work_[omp_get_thread_num()];
 #pragma omp for schedule(dynamic, 64)
-    for (PetscInt a = 0; a < n_; ++a) {
+    for (PetscInt i = 0; i < count; ++i) {
+      const PetscInt a = pass_particle(i);
       const double *va = &y[(size_t)a * bs + layout_.v];
       const PetscInt *list = verlet_.begin(a);
       const size_t len = verlet_.end(a) - list;
