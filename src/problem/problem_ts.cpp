@@ -10,6 +10,7 @@
 
 #include "problem/problem_impl.hpp"
 #include "sphark/integrators.hpp"
+#include "sphark/multirate.hpp"
 
 namespace sphark {
 namespace {
@@ -370,6 +371,7 @@ PetscErrorCode Impl::CompleteForType(TS t) {
   PetscCall(TSGetType(t, &type));
   if (completed && completed_type == type) PetscFunctionReturn(0);
   PetscCall(CheckTSTypeSupported(t));
+  PetscCall(SetMultirateHydro(t, &hydro));  // -ts_type mri steps the physics itself
   PetscCall(DefaultToLeapfrog(t));
   {  // PETSc 3.18's basicsymplectic hands its increment, not the state, to the domain check
     PetscBool leapfrog;
