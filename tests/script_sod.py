@@ -76,6 +76,14 @@ with tempfile.TemporaryDirectory() as tmp:
         check(good, f"{' '.join(extra)}: runs to t = 0.2, L1(rho) {r.get('l1_rho', float('nan')):.4f} < {bound}"
               + ("" if ok_run(r) else ": " + r["log"][-400:]))
 
+    # 4b. The time-dependent viscosity switch (alpha in Y): its measured L1 (0.00302) with a margin,
+    # and its own absolute tolerance keeps the cost at the default's (706 F against 694).
+    r = run("-sph_av_switch", "cullen-dehnen", folder=tmp)
+    good = ok_run(r) and r["l1_rho"] < 0.0033 and r["fevals"] < 1.2 * base["fevals"]
+    check(good, f"-sph_av_switch cullen-dehnen: L1(rho) {r.get('l1_rho', float('nan')):.5f} < 0.0033, "
+          f"{r.get('fevals')} F evaluations < 1.2 x the default's {base['fevals']}"
+          + ("" if ok_run(r) else ": " + r["log"][-400:]))
+
     # 5. Snapshots: layout, XDMF sidecar, restart from the first snapshot reproduces the run.
     snap0 = os.path.join(tmp, "sod1d_0000.hdf5")
     snap1 = os.path.join(tmp, "sod1d_0001.hdf5")

@@ -28,7 +28,7 @@ namespace sphark {
 
 enum class DensityMethod { kSummation, kContinuity };
 enum class EquationOfState { kIdealGas, kIsothermal };
-enum class ViscositySwitch { kNone, kBalsara };
+enum class ViscositySwitch { kNone, kBalsara, kCullenDehnen };
 
 // Physics settings (the -sph_* options).
 struct HydroOptions {
@@ -40,7 +40,12 @@ struct HydroOptions {
   double cs = 1;                                       // -sph_cs (isothermal sound speed)
   double av_alpha = 1;                                 // -sph_av_alpha
   double av_beta = 2;                                  // -sph_av_beta
-  ViscositySwitch av_switch = ViscositySwitch::kNone;  // -sph_av_switch none|balsara
+  ViscositySwitch av_switch = ViscositySwitch::kNone;  // -sph_av_switch none|balsara|cullen-dehnen
+  // The time-dependent switch (cullen-dehnen; src/physics/schemes/viscosity_switch.hpp): alpha
+  // per particle in Y (StateLayout::alpha), starting at av_alpha.
+  double av_alpha_max = 2;                             // -sph_av_alpha_max
+  double av_alpha_min = 0;                             // -sph_av_alpha_min
+  double av_decay_length = 0.25;                       // -sph_av_decay_length l: rate l c / h
   double ac_alpha = 1;                                 // -sph_ac_alpha (0: off)
   double cfl = 0.3;                                    // -sph_cfl: dt <= cfl min h / v_sig
   double h_tol = 1e-13;                                // -sph_h_tol: relative h convergence
@@ -173,6 +178,11 @@ class Hydro {
   void ClassicForcePassT(const double *y, double *f);
   template <int D, class Profile>
   void BalsaraT(const double *y);
+  // d alpha / dt of the time-dependent switch, after the force pass (it needs the
+  // accelerations): src/physics/hydro_switch.cpp.
+  void BindViscositySwitch();
+  template <int D, class Profile>
+  void ViscositySwitchT(const double *y, double *f);
   void ListCandidates(PetscInt a, int thread, double radius);
 
   HydroOptions opts_;
@@ -182,6 +192,7 @@ class Hydro {
   PetscErrorCode (Hydro::*solve_)(PetscInt, int, double) = nullptr;
   void (Hydro::*force_)(const double *, double *) = nullptr;
   void (Hydro::*balsara_pass_)(const double *) = nullptr;
+  void (Hydro::*switch_pass_)(const double *, double *) = nullptr;
   double eta_ = 0;
   double eta_d_ = 0;         // eta^d
   bool smooth_edge_ = false; // kernel C^1 at q = 1: the h solve may stop one step earlier
@@ -206,7 +217,8 @@ class Hydro {
   double d_max_ = 0;                        // the largest
   HydroAuxiliaries aux_;
   std::vector<double> pfac_;                // P_a / (Omega_a rho_a^2)
-  std::vector<double> balsara_;             // Balsara factor per particle (1 without switch)
+  std::vector<double> balsara_;             // Balsara factor per particle (1 without switch);
+                                            // alpha_a times it with the cullen-dehnen switch
   std::vector<double> energy_;              // specific internal energy used by F
   std::vector<double> inv_h_, dwscale_;     // 1/h_a and sigma / h_a^(d+1) (dW/dr = dwscale f')
   mutable NeighbourList gather_;            // b with r_ab < h_a (a itself included), on request

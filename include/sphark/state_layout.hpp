@@ -1,8 +1,9 @@
 // sphark/state_layout.hpp — where each field of a particle lives in the state vector Y.
 //
 // Y is interleaved per particle (block size bs): position r (dim values), velocity v (dim),
-// then the density rho only when it is integrated (continuity equation) and the specific
-// internal energy e only for a non-isothermal gas. Nothing else hard-codes these offsets.
+// then the density rho only when it is integrated (continuity equation), the specific
+// internal energy e only for a non-isothermal gas, and the viscosity coefficient alpha only with
+// the time-dependent (Cullen & Dehnen) switch. Nothing else hard-codes these offsets.
 #pragma once
 
 namespace sphark {
@@ -13,9 +14,10 @@ struct StateLayout {
   int v = 3;     // offset of the velocity
   int rho = -1;  // offset of the density, -1 if not in Y (summation density)
   int e = -1;    // offset of the specific internal energy, -1 if not in Y (isothermal)
+  int alpha = -1;  // offset of the viscosity coefficient, -1 if not in Y (no evolving switch)
   int bs = 6;    // values per particle
 
-  static StateLayout Make(int dim, bool has_density, bool has_energy) {
+  static StateLayout Make(int dim, bool has_density, bool has_energy, bool has_alpha = false) {
     StateLayout s;
     s.dim = dim;
     s.r = 0;
@@ -23,11 +25,13 @@ struct StateLayout {
     int next = 2 * dim;
     s.rho = has_density ? next++ : -1;
     s.e = has_energy ? next++ : -1;
+    s.alpha = has_alpha ? next++ : -1;
     s.bs = next;
     return s;
   }
   bool HasDensity() const { return rho >= 0; }
   bool HasEnergy() const { return e >= 0; }
+  bool HasAlpha() const { return alpha >= 0; }
 };
 
 }  // namespace sphark

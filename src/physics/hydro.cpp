@@ -89,6 +89,12 @@ PetscErrorCode Hydro::Setup(const HydroOptions &opts, const Box &box,
   n_ = (PetscInt)mass.size();
   PetscCheck(n_ >= 2, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
              "SPH needs at least 2 particles; got %" PetscInt_FMT, n_);
+  PetscCheck(layout.HasAlpha() == (opts.av_switch == ViscositySwitch::kCullenDehnen), PETSC_COMM_SELF,
+             PETSC_ERR_ARG_INCOMP,
+             "The state layout %s a viscosity alpha but the switch is %s: make the layout with "
+             "has_alpha exactly for -sph_av_switch cullen-dehnen",
+             layout.HasAlpha() ? "has" : "has no",
+             opts.av_switch == ViscositySwitch::kCullenDehnen ? "cullen-dehnen" : "not cullen-dehnen");
   PetscCall(RegisterLogEvents());
   PetscCall(Kernel::Create(opts.kernel, box.dim, &kernel_));
   BindSmoothingLength();
@@ -308,6 +314,7 @@ PetscErrorCode Hydro::Rhs(const double *y, double *f) {
     for (PetscInt a = 0; a < n_; ++a) aux_.v_sig[a] = 2 * aux_.sound_speed[a];
   } else {
     (this->*force_)(y, f);
+    if (layout_.HasAlpha()) (this->*switch_pass_)(y, f);
   }
   PetscCall(PetscLogEventEnd(ev_force, 0, 0, 0, 0));
   // Remember the state: a CFL query at the same Y reuses h and v_sig (bit-identical inputs give

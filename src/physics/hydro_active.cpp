@@ -34,6 +34,11 @@ constexpr PetscInt kMinParallelActive = 4096;
 PetscErrorCode Hydro::RhsActive(const double *y, const PetscInt *active, PetscInt k, double *f,
                                 ActiveCost *cost) {
   PetscFunctionBeginUser;
+  // The switch's d alpha/dt needs the accelerations of every gather neighbour, which an active
+  // subset does not compute.
+  PetscCheck(!layout_.HasAlpha(), PETSC_COMM_SELF, PETSC_ERR_SUP,
+             "-sph_av_switch cullen-dehnen does not work with individual time steps (F on an active "
+             "subset) yet: use a single-rate integrator, or -sph_av_switch balsara");
   for (PetscInt i = 0; i < k; ++i)
     PetscCheck(active[i] >= 0 && active[i] < n_, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
                "Active particle %" PetscInt_FMT " is not in 0..%" PetscInt_FMT, active[i], n_ - 1);

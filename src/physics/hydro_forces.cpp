@@ -26,6 +26,7 @@ void Hydro::BindForcePass() {
     balsara_pass_ = &Hydro::BalsaraT<D, Profile>;
   });
   BindClassic();
+  if (opts_.av_switch == ViscositySwitch::kCullenDehnen) BindViscositySwitch();
 }
 
 // Equation of state, pressure factors and the Balsara switch.
@@ -55,7 +56,13 @@ void Hydro::ParticleState(const double *y) {
     dwscale_[a] = kernel_.sigma() * std::pow(ih, d + 1);
     pfac_[a] = p / (aux_.omega[a] * rho * rho);
   }
-  if (opts_.av_switch == ViscositySwitch::kBalsara) (this->*balsara_pass_)(y);
+  if (opts_.av_switch == ViscositySwitch::kNone) return;
+  (this->*balsara_pass_)(y);
+  // The time-dependent switch: alpha_ab = (alpha_a f_a + alpha_b f_b) / 2 (SPHENIX), alpha_a from
+  // Y (never below 0, whatever an integrator stage holds).
+  if (opts_.av_switch == ViscositySwitch::kCullenDehnen)
+    for (PetscInt a = 0; a < n_; ++a)
+      balsara_[a] *= std::max(y[(size_t)a * layout_.bs + layout_.alpha], 0.0);
 }
 
 // Balsara (1995) factor |div v| / (|div v| + |curl v| + 1e-4 c/h) over the gather set of each

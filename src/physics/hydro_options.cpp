@@ -11,7 +11,7 @@ PetscErrorCode HydroOptionsFromCommandLine(HydroOptions *o) {
   PetscFunctionBeginUser;
   const char *const density_names[] = {"summation", "continuity"};
   const char *const eos_names[] = {"ideal", "isothermal"};
-  const char *const switch_names[] = {"none", "balsara"};
+  const char *const switch_names[] = {"none", "balsara", "cullen-dehnen"};
   PetscInt density = (PetscInt)o->density, eos = (PetscInt)o->eos, sw = (PetscInt)o->av_switch;
   const std::string kernel_help = "Smoothing kernel (" + Kernel::NamesJoined() + ")";
   PetscOptionsBegin(PETSC_COMM_WORLD, nullptr, "SPH hydrodynamics", "sph");
@@ -23,7 +23,10 @@ PetscErrorCode HydroOptionsFromCommandLine(HydroOptions *o) {
   PetscCall(PetscOptionsReal("-sph_cs", "Sound speed of the isothermal gas", "", o->cs, &o->cs, nullptr));
   PetscCall(PetscOptionsReal("-sph_av_alpha", "Artificial viscosity alpha (Monaghan 1997 signal-velocity form)", "", o->av_alpha, &o->av_alpha, nullptr));
   PetscCall(PetscOptionsReal("-sph_av_beta", "Artificial viscosity beta in v_sig = c_a + c_b - beta w_ab", "", o->av_beta, &o->av_beta, nullptr));
-  PetscCall(PetscOptionsEList("-sph_av_switch", "Viscosity switch", "", switch_names, 2, switch_names[sw], &sw, nullptr));
+  PetscCall(PetscOptionsEList("-sph_av_switch", "Viscosity switch: none, balsara, or cullen-dehnen (alpha per particle in Y, Cullen & Dehnen 2010 shock indicator with SPHENIX's decay, times the Balsara factor; -sph_av_alpha is then alpha at t = 0)", "", switch_names, 3, switch_names[sw], &sw, nullptr));
+  PetscCall(PetscOptionsReal("-sph_av_alpha_max", "cullen-dehnen: the largest viscosity alpha", "", o->av_alpha_max, &o->av_alpha_max, nullptr));
+  PetscCall(PetscOptionsReal("-sph_av_alpha_min", "cullen-dehnen: the smallest viscosity alpha (its value in smooth flow)", "", o->av_alpha_min, &o->av_alpha_min, nullptr));
+  PetscCall(PetscOptionsReal("-sph_av_decay_length", "cullen-dehnen: alpha decays at the rate l c / h (h the support radius)", "", o->av_decay_length, &o->av_decay_length, nullptr));
   PetscCall(PetscOptionsReal("-sph_ac_alpha", "Artificial conductivity alpha_u (Price 2008); 0 turns it off", "", o->ac_alpha, &o->ac_alpha, nullptr));
   PetscCall(PetscOptionsReal("-sph_cfl", "CFL number C: dt <= C min_a h_a / v_sig,a (h the support radius)", "", o->cfl, &o->cfl, nullptr));
   PetscCall(PetscOptionsReal("-sph_h_tol", "Relative tolerance of the smoothing-length solve", "", o->h_tol, &o->h_tol, nullptr));
@@ -52,7 +55,9 @@ PetscErrorCode HydroOptionsFromCommandLine(HydroOptions *o) {
   PetscCall(Kernel::Create(o->kernel, 1, &probe));
   const std::pair<const char *, double> reals[] = {
       {"-sph_eta", o->eta}, {"-sph_gamma", o->gamma}, {"-sph_cs", o->cs},
-      {"-sph_av_alpha", o->av_alpha}, {"-sph_av_beta", o->av_beta}, {"-sph_ac_alpha", o->ac_alpha},
+      {"-sph_av_alpha", o->av_alpha}, {"-sph_av_beta", o->av_beta},
+      {"-sph_av_alpha_max", o->av_alpha_max}, {"-sph_av_alpha_min", o->av_alpha_min},
+      {"-sph_av_decay_length", o->av_decay_length}, {"-sph_ac_alpha", o->ac_alpha},
       {"-sph_cfl", o->cfl}, {"-sph_h_tol", o->h_tol}, {"-sph_conductivity", o->conductivity},
       {"-sph_viscosity", o->viscosity}, {"-sph_cooling_rate", o->cooling_rate},
       {"-sph_cooling_beta", o->cooling_beta}, {"-sph_cooling_floor", o->cooling_floor},
@@ -68,6 +73,12 @@ PetscErrorCode HydroOptionsFromCommandLine(HydroOptions *o) {
              "-sph_eta %g must be positive (or 0 for the default)", o->eta);
   PetscCheck(o->av_alpha >= 0 && o->av_beta >= 0 && o->ac_alpha >= 0, PETSC_COMM_WORLD,
              PETSC_ERR_ARG_OUTOFRANGE, "-sph_av_alpha, -sph_av_beta and -sph_ac_alpha must be >= 0");
+  PetscCheck(o->av_alpha_min >= 0 && o->av_alpha_min <= o->av_alpha_max, PETSC_COMM_WORLD,
+             PETSC_ERR_ARG_OUTOFRANGE,
+             "-sph_av_alpha_min %g and -sph_av_alpha_max %g: need 0 <= min <= max", o->av_alpha_min,
+             o->av_alpha_max);
+  PetscCheck(o->av_decay_length > 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
+             "-sph_av_decay_length %g must be positive", o->av_decay_length);
   PetscCheck(o->cfl > 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
              "-sph_cfl %g must be positive", o->cfl);
   PetscCheck(o->h_tol > 0 && o->h_tol < 1e-2, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,

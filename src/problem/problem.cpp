@@ -72,6 +72,7 @@ PetscErrorCode Problem::SetFromOptions() {
   PetscCall(PetscOptionsReal("-sph_atol_v", "Absolute tolerance of velocities (default -ts_atol)", "", c.atol[1], &c.atol[1], &c.atol_set[1]));
   PetscCall(PetscOptionsReal("-sph_atol_rho", "Absolute tolerance of densities, continuity equation (default -ts_atol)", "", c.atol[2], &c.atol[2], &c.atol_set[2]));
   PetscCall(PetscOptionsReal("-sph_atol_e", "Absolute tolerance of internal energies (default -ts_atol)", "", c.atol[3], &c.atol[3], &c.atol_set[3]));
+  PetscCall(PetscOptionsReal("-sph_atol_alpha", "Absolute tolerance of the viscosity alpha, -sph_av_switch cullen-dehnen (default max(-ts_atol, 1e-3))", "", c.atol[4], &c.atol[4], &c.atol_set[4]));
   PetscCall(PetscOptionsEList("-sph_implicit_jacobian", "Jacobian of the implicit TS types (beuler, bdf, ...): mf (matrix-free Newton-Krylov) or coloring (assembled from the neighbour lists, coloured finite differences)", "", kJacobianNames, 2, kJacobianNames[c.implicit_jacobian], &c.implicit_jacobian, nullptr));
   PetscOptionsEnd();
   for (double a : c.atol)
@@ -162,7 +163,8 @@ PetscErrorCode Problem::SetUp() {
     PetscCall(CheckParticleSet(c.init.parts, (PetscInt64)std::ceil(ngb), c.source.c_str()));
     PetscCall(CheckMemory((double)n * BytesPerParticle(ho, dim), n, "sphark run"));
   }
-  c.layout = StateLayout::Make(dim, continuity, ho.eos == EquationOfState::kIdealGas);
+  c.layout = StateLayout::Make(dim, continuity, ho.eos == EquationOfState::kIdealGas,
+                               ho.av_switch == ViscositySwitch::kCullenDehnen);
   PetscCall(c.hydro.Setup(ho, c.init.parts.box, c.init.parts.mass, c.layout));
   PetscCall(c.implicit.Setup(ho, c.layout, c.init.parts.size()));
   if (continuity && c.init.density.empty()) {
@@ -203,6 +205,7 @@ PetscErrorCode Problem::CreateState(Vec *Y) const {
     }
     if (L.HasDensity()) ya[L.rho] = c.init.density[a];
     if (L.HasEnergy()) ya[L.e] = c.init.energy[a];
+    if (L.HasAlpha()) ya[L.alpha] = c.hydro.options().av_alpha;  // the switch's alpha at t = 0
   }
   PetscCall(VecRestoreArray(*Y, &y));
   PetscFunctionReturn(0);

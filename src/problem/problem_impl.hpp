@@ -30,8 +30,8 @@ struct Problem::Impl {
   ImplicitPhysics implicit;  // conduction, viscosity, cooling (when on)
 
   // The problem's TS options (SetFromOptions).
-  double atol[4] = {0, 0, 0, 0};  // -sph_atol_r, _v, _rho, _e
-  PetscBool atol_set[4] = {PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE};  // else -ts_atol
+  double atol[5] = {0, 0, 0, 0, 0};  // -sph_atol_r, _v, _rho, _e, _alpha
+  PetscBool atol_set[5] = {PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE};  // else -ts_atol
   PetscInt implicit_jacobian = 0;  // -sph_implicit_jacobian mf|coloring
 
   // The caller's terms added to F.

@@ -330,7 +330,11 @@ PetscErrorCode Impl::SetSplits() {
   PetscFunctionReturn(0);
 }
 
-// Per-field absolute tolerances as a vector, when any -sph_atol_* is given.
+// Per-field absolute tolerances as a vector, when any -sph_atol_* is given or Y holds the
+// viscosity alpha. alpha is a dimensionless coefficient of order 1 whose accuracy matters only
+// through its effect on v and e: its default absolute tolerance is max(-ts_atol, 1e-3) (at the
+// positions' -ts_atol the controller resolves the switch's rises: 1-D Sod needed 10x the F
+// evaluations, see docs/hydro.md).
 PetscErrorCode Impl::SetFieldTolerances() {
   PetscFunctionBeginUser;
   PetscReal ts_atol, rtol;
@@ -341,8 +345,8 @@ PetscErrorCode Impl::SetFieldTolerances() {
              "-ts_atol and -ts_rtol are both zero: give at least one positive tolerance");
   bool any = false;
   for (PetscBool set : atol_set) any = any || set;
-  if (!any) PetscFunctionReturn(0);
   const StateLayout &L = layout;
+  if (!any && !L.HasAlpha()) PetscFunctionReturn(0);
   Vec vatol;
   PetscCall(VecDuplicate(templ, &vatol));
   PetscScalar *v;
@@ -355,6 +359,7 @@ PetscErrorCode Impl::SetFieldTolerances() {
     }
     if (L.HasDensity()) v[(size_t)a * L.bs + L.rho] = pick(2);
     if (L.HasEnergy()) v[(size_t)a * L.bs + L.e] = pick(3);
+    if (L.HasAlpha()) v[(size_t)a * L.bs + L.alpha] = atol_set[4] ? atol[4] : std::max(ts_atol, (PetscReal)1e-3);
   }
   PetscCall(VecRestoreArray(vatol, &v));
   PetscCall(TSSetTolerances(ts, ts_atol, vatol, rtol, nullptr));

@@ -19,13 +19,15 @@ void Hydro::ClassicForcePassT(const double *y, double *f) {
   const int bs = layout_.bs, lv = layout_.v;
   const bool energy = layout_.HasEnergy(), continuity = layout_.HasDensity();
   const bool conduction = energy && opts_.ac_alpha > 0;
+  // With the time-dependent switch the per-particle factors carry alpha (ParticleState).
+  const double alpha = opts_.av_switch == ViscositySwitch::kCullenDehnen ? 1.0 : opts_.av_alpha;
   const classic::Fields fields{xw_.data(),      y,
                                aux_.rho.data(), aux_.sound_speed.data(),
                                inv_h_.data(),   dwscale_.data(),
                                pfac_.data(),    balsara_.data(),
                                mass_.data(),    aux_.pressure.data(),
                                energy_.data(),  bs,
-                               lv,              opts_.av_alpha,
+                               lv,              alpha,
                                opts_.av_beta,   opts_.ac_alpha};
   const MinimumImage mi(box_);
   const Profile profile(kernel_);
