@@ -127,7 +127,7 @@ void BM_RhsMoving(benchmark::State &state) {
 }
 
 // The 3-D Sod tube (the sod3d scene, -scene_nl from the argument) stepped by the Bogacki-Shampine
-// 3(2) stages at dt = the CFL limit (CFL 0.8, gamma 1.4, as options/sod3d.opts ships): one
+// 3(2) stages at dt = the CFL limit (CFL 0.7, eta 2.4, gamma 1.4, as options/sod3d.opts ships): one
 // benchmark iteration is one F at the next stage, so the timed F see the motion, the list
 // rebuilds and the h changes of a production run. Every 3 stages the step is completed.
 void BM_RhsSod3D(benchmark::State &state) {
@@ -137,7 +137,8 @@ void BM_RhsSod3D(benchmark::State &state) {
   std::unique_ptr<Scene> scene;
   HydroOptions o;
   o.gamma = 1.4;
-  o.cfl = 0.8;
+  o.cfl = 0.7;
+  o.eta = 2.4;
   HydroInitialState init;
   if (SceneCreate("sod3d", &scene) || scene->SetFromOptions() || scene->SetPhysics(o) ||
       scene->Initialise(o, &init))
