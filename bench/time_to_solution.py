@@ -9,7 +9,7 @@ else but the resolution and the snapshot folder):
 and prints for each: whole-process wall time (measured here, start-up included), sphark's own
 wall time (its "Done" line), CPU time, F evaluations, particle evaluations (F x N), steps, L1, the
 energy error, and the ratios to SWIFT's wall time and work. Draws wall time against L1 with
-SWIFT's points (time_to_solution.png) and writes time_to_solution.csv.
+SWIFT's points for the Sod tubes (time_to_solution.png) and writes time_to_solution.csv.
 
 Extra sphark options go after "--" and apply to every run (for example `-- -sph_eta 2.6`).
 Figures, not a test: the machine may be shared, so quote ratios from one run of this script.
@@ -48,8 +48,9 @@ os.makedirs(out, exist_ok=True)
 # Sod took 22.9 s on an earlier day). Particle updates are SWIFT's own count.
 SWIFT = {
     "Sod 3-D nL 32": {"wall": 28.4, "updates": 8.17e6, "steps": 128, "L1": 0.0312, "threads": 2},
-    "Sedov 3-D n 32": {"wall": 4.1, "updates": 0.55e6, "L1": 0.163, "threads": 2,
-                       "note": "4.1-5.0 s over repeated runs, with its time-step limiter"},
+    # Sedov: 4.1-5.0 s over repeated runs, with its time-step limiter; its L1(rho) of 0.163 was
+    # scored by another script than sphark's printed norm, so no L1 is set against sphark's.
+    "Sedov 3-D n 32": {"wall": 4.1, "updates": 0.55e6, "L1": None, "threads": 2},
     "Sod 1-D N 900": {"wall": 0.88, "L1": 0.00315, "threads": 1},
     "Sod 1-D N 3600": {"wall": 11.5, "L1": 0.00110, "threads": 1},
 }
@@ -103,14 +104,16 @@ with tempfile.TemporaryDirectory() as tmp:
         ref = SWIFT.get(name)
         vs = ""
         if ref:
-            vs = f"wall {r['wall'] / ref['wall']:.2f}x SWIFT's {ref['wall']} s, L1 {ref['L1']}"
+            vs = f"wall {r['wall'] / ref['wall']:.2f}x SWIFT's {ref['wall']} s"
+            if ref["L1"]:
+                vs += f", L1 {ref['L1']}"
             if "updates" in ref:
                 vs += f", work {evals / ref['updates']:.2f}x its {ref['updates'] / 1e6:.2f} M updates"
         print(f"{name:16s} {threads:3d} {r['wall']:7.2f} {r['own']:7.2f} {r['cpu']:7.2f} {r['F']:5d} "
               f"{evals:9.3g} {r['steps']:5d} {r['L1']:8.4g} {r['energy']:9.2e} {us:9.2f}  {vs}",
               flush=True)
         rows.append([name, threads, n, r["wall"], r["own"], r["cpu"], r["F"], evals, r["steps"],
-                     r["L1"], r["energy"], us, ref["wall"] if ref else "", ref["L1"] if ref else ""])
+                     r["L1"], r["energy"], us, ref["wall"] if ref else "", (ref["L1"] or "") if ref else ""])
 
 with open(os.path.join(out, "time_to_solution.csv"), "w", newline="") as f:
     w = csv.writer(f)
@@ -120,8 +123,7 @@ with open(os.path.join(out, "time_to_solution.csv"), "w", newline="") as f:
     w.writerows(rows)
 
 # Wall time against L1, one panel per problem, SWIFT's point beside sphark's.
-groups = [("Sod 3-D (2 threads)", "Sod 3-D"), ("Sedov 3-D, 32^3 (2 threads)", "Sedov 3-D"),
-          ("Sod 1-D (1 thread)", "Sod 1-D")]
+groups = [("Sod 3-D (2 threads)", "Sod 3-D"), ("Sod 1-D (1 thread)", "Sod 1-D")]
 groups = [g for g in groups if any(r[0].startswith(g[1]) for r in rows)]
 fig, axes = plt.subplots(1, len(groups), figsize=(4.6 * len(groups), 4), squeeze=False)
 for ax, (title, prefix) in zip(axes[0], groups):
@@ -131,7 +133,7 @@ for ax, (title, prefix) in zip(axes[0], groups):
         ax.annotate(r[0].split()[-2] + " " + r[0].split()[-1], (r[9], r[3]), fontsize=7,
                     xytext=(4, 4), textcoords="offset points")
     for key, ref in SWIFT.items():
-        if key.startswith(prefix):
+        if key.startswith(prefix) and ref["L1"]:
             ax.loglog([ref["L1"]], [ref["wall"]], "s", color="C3",
                       label="SWIFT 0.9 " + key.split()[-2] + " " + key.split()[-1])
     ax.set_xlabel("L1(rho) against the exact solution")
