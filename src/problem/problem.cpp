@@ -171,6 +171,10 @@ PetscErrorCode Problem::SetUp() {
     // No initial densities given: start the continuity equation from the summation density.
     HydroOptions summation = ho;
     summation.density = DensityMethod::kSummation;
+    // Positions only in this state: an equation of state that reads no internal energy (only
+    // the densities are kept).
+    summation.eos = EquationOfState::kIsothermal;
+    summation.cs = 1;
     Hydro h;
     PetscCall(h.Setup(summation, c.init.parts.box, c.init.parts.mass, StateLayout::Make(dim, false, false)));
     std::vector<double> y(2 * dim * (size_t)c.init.parts.size(), 0.0);
