@@ -166,6 +166,12 @@ class Hydro {
   std::vector<PetscInt> active_stamp_;      // generation at which a particle joined the set
   PetscInt active_generation_ = 0;
   PetscErrorCode RebuildNeighbours(bool have_h);
+  // Continuity density: rho_a from Y, h_a = eta (m_a / rho_a)^(1/d), no grad-h term; a failure
+  // or an h beyond a's list is noted in the thread's work (thread).
+  void ContinuityDensity(const double *y, PetscInt a, int thread);
+  // The errors the threads noted in a density pass, as PETSc errors; *uncovered when some h
+  // outgrew its list.
+  PetscErrorCode DensityPassResult(bool *uncovered) const;
   void SpaceFillingOrder();
   void ParticleState(const double *y);
   PetscErrorCode SignalVelocities(const double *y);

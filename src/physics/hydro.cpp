@@ -217,10 +217,39 @@ PetscErrorCode Hydro::PrepareNeighbours(const double *y) {
   PetscFunctionReturn(0);
 }
 
+void Hydro::ContinuityDensity(const double *y, PetscInt a, int thread) {
+  ThreadWork &w = work_[thread];
+  const double rho = y[(size_t)a * layout_.bs + layout_.rho];
+  const double h = eta_ * std::pow(mass_[a] / rho, 1.0 / box_.dim);
+  aux_.rho[a] = rho;
+  aux_.h[a] = h;
+  aux_.omega[a] = 1;
+  if (!(rho > 0) || !std::isfinite(h)) {
+    w.failed = 3;
+    w.failed_particle = a;
+  } else if (!(h < verlet_.Coverage(a, disp_[a], d_max_))) {
+    w.uncovered = true;
+  }
+}
+
+PetscErrorCode Hydro::DensityPassResult(bool *uncovered) const {
+  PetscFunctionBeginUser;
+  *uncovered = false;
+  for (const ThreadWork &w : work_) {
+    PetscCheck(w.failed != 1, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
+               "No smoothing length for %s", DiagnoseSmoothingLength(w.failed_particle).c_str());
+    PetscCheck(w.failed != 2, PETSC_COMM_SELF, PETSC_ERR_LIB, "The neighbour search failed");
+    PetscCheck(w.failed != 3, PETSC_COMM_SELF, PETSC_ERR_FP,
+               "Particle %" PetscInt_FMT " has density %g: the integration has gone unstable",
+               w.failed_particle, aux_.rho[w.failed_particle]);
+    *uncovered = *uncovered || w.uncovered;
+  }
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode Hydro::DensityPass(const double *y) {
   PetscFunctionBeginUser;
   PetscCall(PrepareNeighbours(y));
-  const int d = box_.dim;
   const bool par = n_ >= kMinParallel;
   PetscCall(PetscLogEventBegin(ev_density, 0, 0, 0, 0));
   for (ThreadWork &w : work_) {
@@ -253,35 +282,11 @@ PetscErrorCode Hydro::DensityPass(const double *y) {
     }
   } else {
     // Continuity: rho from Y, h = eta (m/rho)^(1/d), no grad-h term.
-#pragma omp parallel if (par)
-    {
-      ThreadWork &w = work_[omp_get_thread_num()];
-#pragma omp for schedule(static)
-      for (PetscInt a = 0; a < n_; ++a) {
-        const double rho = y[(size_t)a * layout_.bs + layout_.rho];
-        const double h = eta_ * std::pow(mass_[a] / rho, 1.0 / d);
-        aux_.rho[a] = rho;
-        aux_.h[a] = h;
-        aux_.omega[a] = 1;
-        if (!(rho > 0) || !std::isfinite(h)) {
-          w.failed = 3;
-          w.failed_particle = a;
-        } else if (!(h < verlet_.Coverage(a, disp_[a], d_max_))) {
-          w.uncovered = true;
-        }
-      }
-    }
+#pragma omp parallel for schedule(static) if (par)
+    for (PetscInt a = 0; a < n_; ++a) ContinuityDensity(y, a, omp_get_thread_num());
   }
   bool uncovered = false;
-  for (const ThreadWork &w : work_) {
-    PetscCheck(w.failed != 1, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
-               "No smoothing length for %s", DiagnoseSmoothingLength(w.failed_particle).c_str());
-    PetscCheck(w.failed != 2, PETSC_COMM_SELF, PETSC_ERR_LIB, "The neighbour search failed");
-    PetscCheck(w.failed != 3, PETSC_COMM_SELF, PETSC_ERR_FP,
-               "Particle %" PetscInt_FMT " has density %g: the integration has gone unstable",
-               w.failed_particle, aux_.rho[w.failed_particle]);
-    uncovered = uncovered || w.uncovered;
-  }
+  PetscCall(DensityPassResult(&uncovered));
   h_valid_ = true;
   PetscCall(PetscLogEventEnd(ev_density, 0, 0, 0, 0));
   // Some h outgrew its list: the force pass needs lists built for the new h.

@@ -49,7 +49,6 @@ PetscErrorCode Hydro::RhsActive(const double *y, const PetscInt *active, PetscIn
   PetscCall(PrepareNeighbours(y));
   if ((PetscInt)active_stamp_.size() != n_) active_stamp_.assign(n_, -1);
   const bool summation = opts_.density == DensityMethod::kSummation;
-  const int d = box_.dim;
   ActiveCost c;
   for (int attempt = 0;; ++attempt) {
     // The set: the active particles, then the members of their lists, each once.
@@ -87,31 +86,13 @@ PetscErrorCode Hydro::RhsActive(const double *y, const PetscInt *active, PetscIn
         if (summation) {
           if (!w.failed && (this->*solve_)(a, t, aux_.h[a])) w.failed = 2;
         } else {
-          const double rho = y[(size_t)a * layout_.bs + layout_.rho];
-          const double h = eta_ * std::pow(mass_[a] / rho, 1.0 / d);
-          aux_.rho[a] = rho;
-          aux_.h[a] = h;
-          aux_.omega[a] = 1;
-          if (!(rho > 0) || !std::isfinite(h)) {
-            w.failed = 3;
-            w.failed_particle = a;
-          } else if (!(h < verlet_.Coverage(a, disp_[a], d_max_))) {
-            w.uncovered = true;
-          }
+          ContinuityDensity(y, a, t);
         }
       }
     }
     PetscCall(PetscLogEventEnd(ev_density, 0, 0, 0, 0));
     bool uncovered = false;
-    for (const ThreadWork &w : work_) {
-      PetscCheck(w.failed != 1, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
-                 "No smoothing length for %s", DiagnoseSmoothingLength(w.failed_particle).c_str());
-      PetscCheck(w.failed != 2, PETSC_COMM_SELF, PETSC_ERR_LIB, "The neighbour search failed");
-      PetscCheck(w.failed != 3, PETSC_COMM_SELF, PETSC_ERR_FP,
-                 "Particle %" PetscInt_FMT " has density %g: the integration has gone unstable",
-                 w.failed_particle, aux_.rho[w.failed_particle]);
-      uncovered = uncovered || w.uncovered;
-    }
+    PetscCall(DensityPassResult(&uncovered));
     if (!uncovered) break;
     // Some h outgrew its list: new lists, and the set again from them (its pairs may differ).
     PetscCheck(attempt < 2, PETSC_COMM_SELF, PETSC_ERR_PLIB,
