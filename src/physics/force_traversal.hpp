@@ -26,7 +26,7 @@ namespace sphark {
 
 // The pairs of a among list[0..len) at distances r[0..len) into pb, pr (room for
 // LanePadded(len)); returns their number rounded up to whole lane blocks.
-inline size_t CanonicalPairs(PetscInt a, const PetscInt *list, const double *r, size_t len,
+SPHARK_INLINE size_t CanonicalPairs(PetscInt a, const PetscInt *list, const double *r, size_t len,
                              const double *inv_h, PetscInt *pb, double *pr) {
   const double ih_a = inv_h[a];
   size_t m = 0;
@@ -49,7 +49,7 @@ inline size_t CanonicalPairs(PetscInt a, const PetscInt *list, const double *r, 
 // lane l = c mod kLanes; dx = x_a - x_b by minimum image (MinimumImage::Delta's operations), 0
 // on the axes beyond D.
 template <int D, class Term>
-inline void ForEachPairLane(const MinimumImage &mi, const double *__restrict xw, PetscInt a,
+SPHARK_INLINE void ForEachPairLane(const MinimumImage &mi, const double *__restrict xw, PetscInt a,
                             const PetscInt *__restrict pb, const double *__restrict pr, size_t m,
                             Term &&term) {
   const double xa0 = xw[3 * (size_t)a], xa1 = xw[3 * (size_t)a + 1], xa2 = xw[3 * (size_t)a + 2];

@@ -11,6 +11,7 @@
 #include <limits>
 
 #include "sphark/neighbours.hpp"
+#include "util/target_clones.hpp"
 
 namespace sphark {
 
@@ -38,7 +39,7 @@ struct MinimumImage {
 
 // r[c] = |x_a - x_list[c]| (minimum image) for c < n; positions 3 per particle.
 template <int D>
-inline void ListDistancesT(const Box &box, const double *xa, const double *x, const PetscInt *list,
+SPHARK_INLINE void ListDistancesT(const Box &box, const double *xa, const double *x, const PetscInt *list,
                            size_t n, double *r) {
   const MinimumImage mi(box);
   const double a0 = xa[0], a1 = D > 1 ? xa[1] : 0, a2 = D > 2 ? xa[2] : 0;

@@ -151,7 +151,7 @@ SPHARK_CLONES PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread
   // masses side by side.
   double work_radius = 0;
   size_t work_n = 0;  // its size (w.work_r, w.work_m may be longer)
-  auto select = [&](double radius) {
+  auto select = [&](double radius) SPHARK_INLINE_LAMBDA {
     work_radius = radius;
     const double *from_r = widened ? w.cand_r.data() : list_r;
     const PetscInt *from = widened ? w.cand.data() : list;
@@ -175,7 +175,7 @@ SPHARK_CLONES PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread
   };
   // The working set within a smaller radius: a subset of itself, in the same order (the same
   // set as select(radius) makes from the whole list).
-  auto narrow = [&](double radius) {
+  auto narrow = [&](double radius) SPHARK_INLINE_LAMBDA {
     work_radius = radius;
     double *wr = w.work_r.data(), *wm = w.work_m.data();
     size_t m = 0;
@@ -192,7 +192,7 @@ SPHARK_CLONES PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread
     }
   };
   // Makes the working set cover the support of h (q = r (1/h) < 1 implies r < h (1 + 1e-12)).
-  auto cover_support = [&]() {
+  auto cover_support = [&]() SPHARK_INLINE_LAMBDA {
     if (h * (1 + 1e-12) < work_radius) return;
     if (!(h * (1 + 1e-12) < cover)) widen(1.25 * h);
     select(std::min(cover, kWorkRadius * h));

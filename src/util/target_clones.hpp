@@ -14,3 +14,16 @@
 #else
 #define SPHARK_CLONES
 #endif
+
+// SPHARK_INLINE before a helper the cloned functions call (a template, or an inline function in
+// a header): always inlined, so it is compiled into each clone with that clone's target. A
+// helper left out of line is one symbol for both clones, compiled for the baseline: the AVX2
+// clone would then call 2-lane code for its hottest loop. SPHARK_INLINE_LAMBDA, after a lambda's
+// parameter list, does the same for a lambda inside a cloned function.
+#if defined(__GNUC__)
+#define SPHARK_INLINE __attribute__((always_inline)) inline
+#define SPHARK_INLINE_LAMBDA __attribute__((always_inline))
+#else
+#define SPHARK_INLINE inline
+#define SPHARK_INLINE_LAMBDA
+#endif

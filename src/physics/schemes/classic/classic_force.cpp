@@ -48,8 +48,8 @@ SPHARK_CLONES void Hydro::ClassicForcePassT(const double *y, double *f) {
       const size_t m = CanonicalPairs(a, list, r, len, inv_h_.data(), pb, pr);
       const classic::Particle A = classic::Load<D>(fields, a);
       classic::Sums s;
-      auto run = [&]<bool Conduction>() {
-        ForEachPairLane<D>(mi, xw, a, pb, pr, m, [&](int l, size_t b, double dx0, double dx1, double dx2, double rr) {
+      auto run = [&]<bool Conduction>() SPHARK_INLINE_LAMBDA {
+        ForEachPairLane<D>(mi, xw, a, pb, pr, m, [&](int l, size_t b, double dx0, double dx1, double dx2, double rr) SPHARK_INLINE_LAMBDA {
           classic::Pair<D, Conduction>(fields, A, profile, b, dx0, dx1, dx2, rr, l, s);
         });
       };

@@ -27,6 +27,7 @@
 
 #include "physics/lane_sums.hpp"
 #include "physics/schemes/dissipation_iact.hpp"
+#include "util/target_clones.hpp"
 
 namespace sphark::classic {
 
@@ -67,7 +68,7 @@ inline Particle Load(const Fields &F, PetscInt a) {
 // The terms of pair (a, b) at separation dx (minimum image), distance r, added to lane l.
 // With or without the conductivity, a compile-time choice (no dead arithmetic in the loop).
 template <int D, bool Conduction, class Profile>
-inline void Pair(const Fields &F, const Particle &A, const Profile &profile, size_t b,
+SPHARK_INLINE void Pair(const Fields &F, const Particle &A, const Profile &profile, size_t b,
                  double dx0, double dx1, double dx2, double r, int l, Sums &s) {
   const double *__restrict y = F.y;
   const int bs = F.bs, lv = F.lv;

@@ -45,8 +45,8 @@ void Hydro::IadForcePassT(const double *y, double *f) {
       const size_t m = CanonicalPairs(a, list, r, len, inv_h_.data(), pb, pr);
       const iad::Particle A = iad::Load<D>(fields, a);
       classic::Sums s;
-      auto run = [&]<bool Conduction, bool Reconstruct>() {
-        ForEachPairLane<D>(mi, xw, a, pb, pr, m, [&](int l, size_t b, double dx0, double dx1, double dx2, double rr) {
+      auto run = [&]<bool Conduction, bool Reconstruct>() SPHARK_INLINE_LAMBDA {
+        ForEachPairLane<D>(mi, xw, a, pb, pr, m, [&](int l, size_t b, double dx0, double dx1, double dx2, double rr) SPHARK_INLINE_LAMBDA {
           iad::Pair<D, Conduction, Reconstruct>(fields, A, profile, b, dx0, dx1, dx2, rr, l, s);
         });
       };
