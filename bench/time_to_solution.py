@@ -9,7 +9,7 @@ else but the resolution and the snapshot folder):
 and prints for each: whole-process wall time (measured here, start-up included), sphark's own
 wall time (its "Done" line), CPU time, F evaluations, particle evaluations (F x N), steps, L1, the
 energy error, and the ratios to SWIFT's wall time and work. Draws wall time against L1 with
-SWIFT's points for the Sod tubes (time_to_solution.png) and writes time_to_solution.csv.
+SWIFT's points (time_to_solution.png) and writes time_to_solution.csv.
 
 Extra sphark options go after "--" and apply to every run (for example `-- -sph_eta 2.6`).
 Figures, not a test: the machine may be shared, so quote ratios from one run of this script.
@@ -48,9 +48,9 @@ os.makedirs(out, exist_ok=True)
 # Sod took 22.9 s on an earlier day). Particle updates are SWIFT's own count.
 SWIFT = {
     "Sod 3-D nL 32": {"wall": 28.4, "updates": 8.17e6, "steps": 128, "L1": 0.0312, "threads": 2},
-    # Sedov: 4.1-5.0 s over repeated runs, with its time-step limiter; its L1(rho) of 0.163 was
-    # scored by another script than sphark's printed norm, so no L1 is set against sphark's.
-    "Sedov 3-D n 32": {"wall": 4.1, "updates": 0.55e6, "L1": None, "threads": 2},
+    # Sedov: 4.1-5.0 s over repeated runs, with its time-step limiter; L1(rho) 0.163 over all
+    # particles, the norm the scene prints as L1(rho,all).
+    "Sedov 3-D n 32": {"wall": 4.1, "updates": 0.55e6, "L1": 0.163, "threads": 2},
     "Sod 1-D N 900": {"wall": 0.88, "L1": 0.00315, "threads": 1},
     "Sod 1-D N 3600": {"wall": 11.5, "L1": 0.00110, "threads": 1},
 }
@@ -88,7 +88,8 @@ def run(opts, res, threads, folder):
     m = DONE.search(p.stdout)
     return {"wall": wall, "own": float(m.group(5)), "cpu": after.ru_utime - before.ru_utime,
             "steps": int(m.group(1)), "F": int(m.group(3)), "energy": float(m.group(4).rstrip(",")),
-            "L1": float(errs["L1(rho)"])}
+            # Sedov's all-particle norm (SWIFT's), where the scene prints it.
+            "L1": float(errs.get("L1(rho,all)", errs["L1(rho)"]))}
 
 
 rows = []
@@ -123,8 +124,11 @@ with open(os.path.join(out, "time_to_solution.csv"), "w", newline="") as f:
     w.writerows(rows)
 
 # Wall time against L1, one panel per problem, SWIFT's point beside sphark's.
-groups = [("Sod 3-D (2 threads)", "Sod 3-D"), ("Sod 1-D (1 thread)", "Sod 1-D")]
+groups = [("Sod 3-D (2 threads)", "Sod 3-D"), ("Sedov 3-D, all particles (2 threads)", "Sedov 3-D"),
+          ("Sod 1-D (1 thread)", "Sod 1-D")]
 groups = [g for g in groups if any(r[0].startswith(g[1]) for r in rows)]
+if not groups:
+    sys.exit(0)
 fig, axes = plt.subplots(1, len(groups), figsize=(4.6 * len(groups), 4), squeeze=False)
 for ax, (title, prefix) in zip(axes[0], groups):
     mine = [r for r in rows if r[0].startswith(prefix)]
