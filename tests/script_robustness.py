@@ -69,7 +69,11 @@ with tempfile.TemporaryDirectory() as tmp:
             scene("sod1d", os.path.join(tmp, "m"), "-scene_n", "900000000"), ["GB", "fewer particles"],
             folder=os.path.join(tmp, "m"))
     refused("-ts_max_time before the start", scene("sod1d", os.path.join(tmp, "t"), "-ts_max_time", "-1"),
-            ["-ts_max_time", "not after the start"], folder=os.path.join(tmp, "t"))
+            ["-ts_max_time", "before the start"], folder=os.path.join(tmp, "t"))
+    rc, log = run(*scene("sod1d", os.path.join(tmp, "t0"), "-ts_max_time", "0"))
+    files = sorted(os.listdir(os.path.join(tmp, "t0"))) if os.path.isdir(os.path.join(tmp, "t0")) else []
+    check(rc == 0 and "Done: 0 steps" in log and "sod1d_0000.hdf5" in files and "sod1d_0001.hdf5" not in files,
+          f"-ts_max_time at the start time: the initial snapshot only (rc={rc}, files {files}) {log.strip()[-200:]}")
     refused("-ts_init_time after the end", scene("sod1d", os.path.join(tmp, "t"), "-ts_init_time", "0.5"),
             ["-ts_init_time"], folder=os.path.join(tmp, "t"))
     refused("a missing -options_file", ("run", "-options_file", os.path.join(tmp, "none.opts")),

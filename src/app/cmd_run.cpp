@@ -427,8 +427,10 @@ PetscErrorCode RunHydroChecked() {
                "%s is at the run's end time %g: nothing to resume; give a later -ts_max_time to "
                "continue the run",
                input, t0);
-    PetscCheck(std::isfinite((double)tend) && tend > t0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
-               "-ts_max_time %g is not after the start time %g: give a later end time",
+    // tend == t0 is a run of no steps: the initial snapshot and its report only.
+    PetscCheck(std::isfinite((double)tend) && tend >= t0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
+               "-ts_max_time %g is before the start time %g: give a later end time (or the "
+               "start time itself for the initial snapshot only)",
                (double)tend, t0);
   }
   PetscCall(TSSetUp(c.ts));
