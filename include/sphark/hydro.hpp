@@ -29,6 +29,8 @@ namespace sphark {
 enum class DensityMethod { kSummation, kContinuity };
 enum class EquationOfState { kIdealGas, kIsothermal };
 enum class ViscositySwitch { kNone, kBalsara, kCullenDehnen };
+// The artificial conductivity's coefficient (-sph_ac_switch): constant, or SPHENIX's switch.
+enum class ConductionSwitch { kNone, kSphenix };
 // The SPH formulation (-sph_scheme): each has its folder in src/physics/schemes/.
 enum class Scheme { kClassic, kIad };
 
@@ -54,6 +56,12 @@ struct HydroOptions {
   double av_alpha_min = 0;                             // -sph_av_alpha_min
   double av_decay_length = 0.25;                       // -sph_av_decay_length l: rate l c / h
   double ac_alpha = 1;                                 // -sph_ac_alpha (0: off)
+  // The conduction switch (sphenix; src/physics/schemes/conduction_switch.hpp): alpha_u per
+  // particle in Y (StateLayout::alpha_u), starting at ac_alpha_min; ac_alpha is then unused.
+  ConductionSwitch ac_switch = ConductionSwitch::kNone;  // -sph_ac_switch none|sphenix
+  double ac_beta = 0.25;                               // -sph_ac_beta: the source's coefficient
+  double ac_alpha_max = 1;                             // -sph_ac_alpha_max
+  double ac_alpha_min = 0;                             // -sph_ac_alpha_min
   double cfl = 0.3;                                    // -sph_cfl: dt <= cfl min h / v_sig
   double h_tol = 1e-13;                                // -sph_h_tol: relative h convergence
   PetscInt h_max_iter = 100;                           // -sph_h_max_iter
@@ -237,6 +245,11 @@ class Hydro {
   void BindViscositySwitch();
   template <int D, class Profile>
   void ViscositySwitchT(const double *y, double *f);
+  // d alpha_u / dt of the conductivity switch, after the force pass (it needs v_sig):
+  // src/physics/hydro_conduction_switch.cpp.
+  void BindConductionSwitch();
+  template <int D, class Profile>
+  void ConductionSwitchT(const double *y, double *f);
   void ListCandidates(PetscInt a, int thread, double radius);
   // |x_a - x_b| for the entries b of a's Verlet list: the ones the density pass computed
   // (list_r_, while it describes the current positions and lists), else computed into the
@@ -254,6 +267,7 @@ class Hydro {
   PetscErrorCode (Hydro::*prepare_)(const double *) = nullptr;  // the scheme's pass before force_
   void (Hydro::*balsara_pass_)(const double *) = nullptr;
   void (Hydro::*switch_pass_)(const double *, double *) = nullptr;
+  void (Hydro::*conduction_switch_pass_)(const double *, double *) = nullptr;
   double eta_ = 0;
   double eta_d_ = 0;         // eta^d
   bool smooth_edge_ = false; // kernel C^1 at q = 1: the h solve may stop one step earlier
@@ -280,6 +294,7 @@ class Hydro {
   std::vector<double> pfac_;                // P_a / (Omega_a rho_a^2)
   std::vector<double> balsara_;             // Balsara factor per particle (1 without switch);
                                             // alpha_a times it with the cullen-dehnen switch
+  std::vector<double> ac_coef_;             // alpha_u per particle (-sph_ac_switch sphenix only)
   std::vector<double> energy_;              // specific internal energy used by F
   std::vector<double> inv_h_, dwscale_;     // 1/h_a and sigma / h_a^(d+1) (dW/dr = dwscale f')
   // -sph_scheme iad only (empty otherwise): C_a = tau_a^-1 and (with -sph_av_reconstruct) the

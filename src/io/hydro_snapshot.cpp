@@ -53,13 +53,19 @@ SnapshotInfo HydroSnapshotInfo(const HydroOptions &o, double eta, const UnitSyst
       {"Equation of state", ideal ? "ideal gas" : "isothermal"},
       {"Viscosity Model", o.av_switch == ViscositySwitch::kBalsara
                               ? "Monaghan (1997) signal velocity, Balsara (1995) switch"
-                              : "Monaghan (1997) signal velocity, constant alpha"},
-      {"Thermal Conductivity Model", "Price (2008) artificial conductivity"}};
+                              : o.av_switch == ViscositySwitch::kCullenDehnen
+                                    ? "Monaghan (1997) signal velocity, Cullen & Dehnen (2010) switch "
+                                      "(SPHENIX form) times the Balsara (1995) factor"
+                                    : "Monaghan (1997) signal velocity, constant alpha"},
+      {"Thermal Conductivity Model", o.ac_switch == ConductionSwitch::kSphenix
+                                         ? "Price (2008) artificial conductivity, SPHENIX switch "
+                                           "(Borrow et al. 2022)"
+                                         : "Price (2008) artificial conductivity"}};
   info.scheme_numbers = {{"Kernel eta", eta},
                          {"CFL parameter", o.cfl},
                          {"Alpha viscosity", o.av_alpha},
                          {"Beta viscosity", o.av_beta},
-                         {"Diffusion alpha", o.ac_alpha},
+                         {"Diffusion alpha", o.ac_switch == ConductionSwitch::kSphenix ? o.ac_alpha_max : o.ac_alpha},
                          {"Smoothing length tolerance", o.h_tol}};
   if (!ideal) info.scheme_numbers.push_back({"Isothermal sound speed", o.cs});
   if (o.conductivity > 0) info.scheme_numbers.push_back({"Physical conductivity", o.conductivity});

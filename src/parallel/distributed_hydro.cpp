@@ -75,6 +75,9 @@ PetscErrorCode DistributedHydro::Setup(MPI_Comm comm, Hydro *local, const HydroO
   PetscCheck(!layout.HasAlpha(), comm, PETSC_ERR_SUP,
              "-sph_av_switch cullen-dehnen does not run on more than one MPI rank yet (its rate "
              "needs the neighbours' accelerations): use -sph_av_switch balsara, or one rank");
+  PetscCheck(!layout.HasAlphaU(), comm, PETSC_ERR_SUP,
+             "-sph_ac_switch sphenix does not run on more than one MPI rank yet: use a constant "
+             "-sph_ac_alpha, or one rank");
   factor_ = 1 + std::max(opts.neighbour_skin, 0.15);
   {
     Kernel kernel;

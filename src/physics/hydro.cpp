@@ -102,6 +102,14 @@ PetscErrorCode Hydro::Setup(const HydroOptions &opts, const Box &box,
              "has_alpha exactly for -sph_av_switch cullen-dehnen",
              layout.HasAlpha() ? "has" : "has no",
              opts.av_switch == ViscositySwitch::kCullenDehnen ? "cullen-dehnen" : "not cullen-dehnen");
+  PetscCheck(layout.HasAlphaU() == (opts.ac_switch == ConductionSwitch::kSphenix), PETSC_COMM_SELF,
+             PETSC_ERR_ARG_INCOMP,
+             "The state layout %s a conductivity alpha_u but the conduction switch is %s: make the "
+             "layout with has_alpha_u exactly for -sph_ac_switch sphenix",
+             layout.HasAlphaU() ? "has" : "has no",
+             opts.ac_switch == ConductionSwitch::kSphenix ? "sphenix" : "off");
+  PetscCheck(!layout.HasAlphaU() || layout.HasEnergy(), PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP,
+             "-sph_ac_switch sphenix needs the internal energy in the state (-sph_eos ideal)");
   PetscCall(RegisterLogEvents());
   PetscCall(Kernel::Create(opts.kernel, box.dim, &kernel_));
   BindSmoothingLength();
@@ -122,6 +130,8 @@ PetscErrorCode Hydro::Setup(const HydroOptions &opts, const Box &box,
                   &aux_.v_sig, &pfac_, &energy_, &inv_h_, &dwscale_})
     v->assign(n_, 0.0);
   balsara_.assign(n_, 1.0);
+  if (layout.HasAlphaU()) ac_coef_.assign(n_, 0.0);
+  else ac_coef_.clear();
   PetscCheck(!opts.av_reconstruct || opts.scheme == Scheme::kIad, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP,
              "-sph_av_reconstruct needs the linearly exact gradients of -sph_scheme iad");
   if (opts.scheme == Scheme::kIad) {
@@ -344,6 +354,7 @@ PetscErrorCode Hydro::Rhs(const double *y, double *f) {
     if (prepare_) PetscCall((this->*prepare_)(y));
     (this->*force_)(y, f);
     if (layout_.HasAlpha()) (this->*switch_pass_)(y, f);
+    if (layout_.HasAlphaU()) (this->*conduction_switch_pass_)(y, f);
   }
   PetscCall(PetscLogEventEnd(ev_force, 0, 0, 0, 0));
   // Remember the state: a CFL query at the same Y reuses h and v_sig (bit-identical inputs give

@@ -39,6 +39,9 @@ PetscErrorCode Hydro::RhsActive(const double *y, const PetscInt *active, PetscIn
   PetscCheck(!layout_.HasAlpha(), PETSC_COMM_SELF, PETSC_ERR_SUP,
              "-sph_av_switch cullen-dehnen does not work with individual time steps (F on an active "
              "subset) yet: use a single-rate integrator, or -sph_av_switch balsara");
+  PetscCheck(!layout_.HasAlphaU(), PETSC_COMM_SELF, PETSC_ERR_SUP,
+             "-sph_ac_switch sphenix does not work with individual time steps (F on an active "
+             "subset) yet: use a single-rate integrator, or a constant -sph_ac_alpha");
   // The IAD matrices of a pair's both particles need the densities of all their neighbours.
   PetscCheck(opts_.scheme == Scheme::kClassic, PETSC_COMM_SELF, PETSC_ERR_SUP,
              "-sph_scheme iad does not work with individual time steps (F on an active subset) "

@@ -13,6 +13,7 @@
 #include "physics/hydro_geometry.hpp"
 #include "physics/hydro_work.hpp"
 #include "physics/schemes/dissipation_iact.hpp"
+#include "physics/schemes/conduction_switch.hpp"
 #include "sphark/hydro.hpp"
 
 namespace sphark {
@@ -29,6 +30,7 @@ void Hydro::BindForcePass() {
   if (opts_.scheme == Scheme::kIad) BindIad();
   else BindClassic();
   if (opts_.av_switch == ViscositySwitch::kCullenDehnen) BindViscositySwitch();
+  if (opts_.ac_switch == ConductionSwitch::kSphenix) BindConductionSwitch();
 }
 
 // Equation of state, pressure factors and the Balsara switch.
@@ -57,6 +59,11 @@ void Hydro::ParticleState(const double *y) {
     inv_h_[a] = ih;
     dwscale_[a] = kernel_.sigma() * std::pow(ih, d + 1);
     pfac_[a] = p / (aux_.omega[a] * rho * rho);
+    // The conductivity switch: alpha_ab = (alpha_u,a + alpha_u,b) / 2 (SPHENIX), alpha_u from Y
+    // within its bounds whatever an integrator stage holds.
+    if (!ac_coef_.empty())
+      ac_coef_[a] = iact::ConductionCoefficient(y[(size_t)a * bs + layout_.alpha_u], opts_.ac_alpha_min,
+                                                opts_.ac_alpha_max);
   }
   if (opts_.av_switch == ViscositySwitch::kNone) return;
   (this->*balsara_pass_)(y);

@@ -38,6 +38,9 @@ PetscErrorCode Hydro::GhostedDensity(const double *y, const PetscInt *owned, Pet
   PetscCheck(!layout_.HasAlpha(), PETSC_COMM_SELF, PETSC_ERR_SUP,
              "-sph_av_switch cullen-dehnen does not run on more than one MPI rank yet (its rate "
              "needs the neighbours' accelerations): use -sph_av_switch balsara or one rank");
+  PetscCheck(!layout_.HasAlphaU(), PETSC_COMM_SELF, PETSC_ERR_SUP,
+             "-sph_ac_switch sphenix does not run on more than one MPI rank yet: use a constant "
+             "-sph_ac_alpha, or one rank");
   PetscCall(PrepareNeighbours(y));
   const bool par = k >= kMinParallelGhosted;
   PetscCall(PetscLogEventBegin(ev_density, 0, 0, 0, 0));

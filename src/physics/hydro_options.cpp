@@ -15,6 +15,8 @@ PetscErrorCode HydroOptionsFromCommandLine(HydroOptions *o) {
   const char *const scheme_names[] = {"classic", "iad"};
   PetscInt scheme = (PetscInt)o->scheme;
   PetscInt density = (PetscInt)o->density, eos = (PetscInt)o->eos, sw = (PetscInt)o->av_switch;
+  const char *const ac_switch_names[] = {"none", "sphenix"};
+  PetscInt ac_sw = (PetscInt)o->ac_switch;
   const std::string kernel_help = "Smoothing kernel (" + Kernel::NamesJoined() + ")";
   PetscOptionsBegin(PETSC_COMM_WORLD, nullptr, "SPH hydrodynamics", "sph");
   PetscCall(PetscOptionsEList("-sph_scheme", "SPH formulation: classic (grad-h SPH, Price 2012) or iad (integral-approach gradients, linearly exact, Garcia-Senz et al. 2012 / Rosswog 2015 / MAGMA2 2020; momentum and energy still conserved exactly)", "", scheme_names, 2, scheme_names[scheme], &scheme, nullptr));
@@ -33,6 +35,10 @@ PetscErrorCode HydroOptionsFromCommandLine(HydroOptions *o) {
   PetscCall(PetscOptionsReal("-sph_av_alpha_min", "cullen-dehnen: the smallest viscosity alpha (its value in smooth flow)", "", o->av_alpha_min, &o->av_alpha_min, nullptr));
   PetscCall(PetscOptionsReal("-sph_av_decay_length", "cullen-dehnen: alpha decays at the rate l c / h (h the support radius)", "", o->av_decay_length, &o->av_decay_length, nullptr));
   PetscCall(PetscOptionsReal("-sph_ac_alpha", "Artificial conductivity alpha_u (Price 2008); 0 turns it off", "", o->ac_alpha, &o->ac_alpha, nullptr));
+  PetscCall(PetscOptionsEList("-sph_ac_switch", "Conductivity switch: none (constant -sph_ac_alpha) or sphenix (alpha_u per particle in Y, raised by the Laplacian of e and decaying at v_sig / h, limited where the viscosity acts: Price 2008, Borrow et al. 2022; starts at -sph_ac_alpha_min)", "", ac_switch_names, 2, ac_switch_names[ac_sw], &ac_sw, nullptr));
+  PetscCall(PetscOptionsReal("-sph_ac_beta", "sphenix: the coefficient of the source beta h Laplacian(e) / sqrt(e)", "", o->ac_beta, &o->ac_beta, nullptr));
+  PetscCall(PetscOptionsReal("-sph_ac_alpha_max", "sphenix: the largest conductivity alpha_u", "", o->ac_alpha_max, &o->ac_alpha_max, nullptr));
+  PetscCall(PetscOptionsReal("-sph_ac_alpha_min", "sphenix: the smallest conductivity alpha_u (its value at t = 0 and in smooth flow)", "", o->ac_alpha_min, &o->ac_alpha_min, nullptr));
   PetscCall(PetscOptionsReal("-sph_cfl", "CFL number C: dt <= C min_a h_a / v_sig,a (h the support radius)", "", o->cfl, &o->cfl, nullptr));
   PetscCall(PetscOptionsReal("-sph_h_tol", "Relative tolerance of the smoothing-length solve", "", o->h_tol, &o->h_tol, nullptr));
   PetscCall(PetscOptionsInt("-sph_h_max_iter", "Iterations allowed for the smoothing-length solve", "", o->h_max_iter, &o->h_max_iter, nullptr));
@@ -56,6 +62,7 @@ PetscErrorCode HydroOptionsFromCommandLine(HydroOptions *o) {
   o->density = (DensityMethod)density;
   o->eos = (EquationOfState)eos;
   o->av_switch = (ViscositySwitch)sw;
+  o->ac_switch = (ConductionSwitch)ac_sw;
 
   Kernel probe;
   PetscCall(Kernel::Create(o->kernel, 1, &probe));
@@ -64,6 +71,8 @@ PetscErrorCode HydroOptionsFromCommandLine(HydroOptions *o) {
       {"-sph_av_alpha", o->av_alpha}, {"-sph_av_beta", o->av_beta},
       {"-sph_av_alpha_max", o->av_alpha_max}, {"-sph_av_alpha_min", o->av_alpha_min},
       {"-sph_av_decay_length", o->av_decay_length}, {"-sph_ac_alpha", o->ac_alpha},
+      {"-sph_ac_beta", o->ac_beta}, {"-sph_ac_alpha_max", o->ac_alpha_max},
+      {"-sph_ac_alpha_min", o->ac_alpha_min},
       {"-sph_cfl", o->cfl}, {"-sph_h_tol", o->h_tol}, {"-sph_conductivity", o->conductivity},
       {"-sph_viscosity", o->viscosity}, {"-sph_cooling_rate", o->cooling_rate},
       {"-sph_cooling_beta", o->cooling_beta}, {"-sph_cooling_floor", o->cooling_floor},
@@ -87,6 +96,13 @@ PetscErrorCode HydroOptionsFromCommandLine(HydroOptions *o) {
              PETSC_ERR_ARG_OUTOFRANGE,
              "-sph_av_alpha_min %g and -sph_av_alpha_max %g: need 0 <= min <= max", o->av_alpha_min,
              o->av_alpha_max);
+  PetscCheck(o->ac_beta >= 0 && o->ac_alpha_min >= 0 && o->ac_alpha_min <= o->ac_alpha_max,
+             PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
+             "-sph_ac_beta %g, -sph_ac_alpha_min %g, -sph_ac_alpha_max %g: need beta >= 0 and "
+             "0 <= min <= max", o->ac_beta, o->ac_alpha_min, o->ac_alpha_max);
+  PetscCheck(o->ac_switch == ConductionSwitch::kNone || o->eos == EquationOfState::kIdealGas,
+             PETSC_COMM_WORLD, PETSC_ERR_ARG_INCOMP,
+             "-sph_ac_switch sphenix acts on the internal energy: it needs -sph_eos ideal");
   PetscCheck(o->av_decay_length > 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
              "-sph_av_decay_length %g must be positive", o->av_decay_length);
   PetscCheck(o->cfl > 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,

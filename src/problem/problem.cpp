@@ -74,7 +74,7 @@ PetscErrorCode Problem::SetFromOptions() {
   PetscCall(PetscOptionsReal("-sph_atol_v", "Absolute tolerance of velocities (default -ts_atol)", "", c.atol[1], &c.atol[1], &c.atol_set[1]));
   PetscCall(PetscOptionsReal("-sph_atol_rho", "Absolute tolerance of densities, continuity equation (default -ts_atol)", "", c.atol[2], &c.atol[2], &c.atol_set[2]));
   PetscCall(PetscOptionsReal("-sph_atol_e", "Absolute tolerance of internal energies (default -ts_atol)", "", c.atol[3], &c.atol[3], &c.atol_set[3]));
-  PetscCall(PetscOptionsReal("-sph_atol_alpha", "Absolute tolerance of the viscosity alpha, -sph_av_switch cullen-dehnen (default max(-ts_atol, 1e-3))", "", c.atol[4], &c.atol[4], &c.atol_set[4]));
+  PetscCall(PetscOptionsReal("-sph_atol_alpha", "Absolute tolerance of the switches' coefficients: the viscosity alpha (-sph_av_switch cullen-dehnen) and the conductivity alpha_u (-sph_ac_switch sphenix) (default max(-ts_atol, 1e-3))", "", c.atol[4], &c.atol[4], &c.atol_set[4]));
   PetscCall(PetscOptionsEList("-sph_implicit_jacobian", "Jacobian of the implicit TS types (beuler, bdf, ...): mf (matrix-free Newton-Krylov) or coloring (assembled from the neighbour lists, coloured finite differences)", "", kJacobianNames, 2, kJacobianNames[c.implicit_jacobian], &c.implicit_jacobian, nullptr));
   PetscOptionsEnd();
   for (double a : c.atol)
@@ -175,7 +175,8 @@ PetscErrorCode Problem::SetUp() {
     PetscCall(CheckMemory((double)n * BytesPerParticle(ho, dim), n, "sphark run"));
   }
   c.layout = StateLayout::Make(dim, continuity, ho.eos == EquationOfState::kIdealGas,
-                               ho.av_switch == ViscositySwitch::kCullenDehnen);
+                               ho.av_switch == ViscositySwitch::kCullenDehnen,
+                               ho.ac_switch == ConductionSwitch::kSphenix);
   if (size == 1) PetscCall(c.hydro.Setup(ho, c.init.parts.box, c.init.parts.mass, c.layout));
   else PetscCall(c.hydro.Setup(ho, c.init.parts.box, {}, c.layout, true));  // the local set comes later
   PetscCall(c.implicit.Setup(ho, c.layout, c.init.parts.size()));
@@ -224,6 +225,7 @@ PetscErrorCode Problem::CreateState(Vec *Y) const {
     if (L.HasDensity()) ya[L.rho] = c.init.density[a];
     if (L.HasEnergy()) ya[L.e] = c.init.energy[a];
     if (L.HasAlpha()) ya[L.alpha] = c.hydro.options().av_alpha;  // the switch's alpha at t = 0
+    if (L.HasAlphaU()) ya[L.alpha_u] = c.hydro.options().ac_alpha_min;  // SPHENIX's start
   }
   PetscCall(VecRestoreArray(*Y, &y));
   PetscFunctionReturn(0);

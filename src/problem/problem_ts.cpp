@@ -351,7 +351,7 @@ PetscErrorCode Impl::SetFieldTolerances() {
   bool any = false;
   for (PetscBool set : atol_set) any = any || set;
   const StateLayout &L = layout;
-  if (!any && !L.HasAlpha()) PetscFunctionReturn(0);
+  if (!any && !L.HasAlpha() && !L.HasAlphaU()) PetscFunctionReturn(0);
   Vec vatol;
   PetscCall(VecDuplicate(templ, &vatol));
   PetscScalar *v;
@@ -364,7 +364,9 @@ PetscErrorCode Impl::SetFieldTolerances() {
     }
     if (L.HasDensity()) v[(size_t)a * L.bs + L.rho] = pick(2);
     if (L.HasEnergy()) v[(size_t)a * L.bs + L.e] = pick(3);
-    if (L.HasAlpha()) v[(size_t)a * L.bs + L.alpha] = atol_set[4] ? atol[4] : std::max(ts_atol, (PetscReal)1e-3);
+    const PetscReal atol_switch = atol_set[4] ? atol[4] : std::max(ts_atol, (PetscReal)1e-3);
+    if (L.HasAlpha()) v[(size_t)a * L.bs + L.alpha] = atol_switch;
+    if (L.HasAlphaU()) v[(size_t)a * L.bs + L.alpha_u] = atol_switch;
   }
   PetscCall(VecRestoreArray(vatol, &v));
   PetscCall(TSSetTolerances(ts, ts_atol, vatol, rtol, nullptr));

@@ -18,7 +18,8 @@ template <int D, class Profile>
 SPHARK_CLONES void Hydro::ClassicForcePassT(const double *y, double *f) {
   const int bs = layout_.bs, lv = layout_.v;
   const bool energy = layout_.HasEnergy(), continuity = layout_.HasDensity();
-  const bool conduction = energy && opts_.ac_alpha > 0;
+  const bool switched = !ac_coef_.empty();  // the conductivity switch: alpha_u per particle
+  const bool conduction = energy && (opts_.ac_alpha > 0 || switched);
   // With the time-dependent switch the per-particle factors carry alpha (ParticleState).
   const double alpha = opts_.av_switch == ViscositySwitch::kCullenDehnen ? 1.0 : opts_.av_alpha;
   const classic::Fields fields{xw_.data(),      y,
@@ -28,7 +29,8 @@ SPHARK_CLONES void Hydro::ClassicForcePassT(const double *y, double *f) {
                                mass_.data(),    aux_.pressure.data(),
                                energy_.data(),  bs,
                                lv,              alpha,
-                               opts_.av_beta,   opts_.ac_alpha};
+                               opts_.av_beta,   switched ? 1.0 : opts_.ac_alpha,
+                               switched ? ac_coef_.data() : nullptr};
   const MinimumImage mi(box_);
   const Profile profile(kernel_);
   const double *xw = xw_.data();
@@ -48,13 +50,14 @@ SPHARK_CLONES void Hydro::ClassicForcePassT(const double *y, double *f) {
       const size_t m = CanonicalPairs(a, list, r, len, inv_h_.data(), pb, pr);
       const classic::Particle A = classic::Load<D>(fields, a);
       classic::Sums s;
-      auto run = [&]<bool Conduction>() {
+      auto run = [&]<bool Conduction, bool Switched>() {
         ForEachPairLane<D>(mi, xw, a, pb, pr, m, [&](int l, size_t b, double dx0, double dx1, double dx2, double rr) {
-          classic::Pair<D, Conduction>(fields, A, profile, b, dx0, dx1, dx2, rr, l, s);
+          classic::Pair<D, Conduction, Profile, Switched>(fields, A, profile, b, dx0, dx1, dx2, rr, l, s);
         });
       };
-      if (conduction) run.template operator()<true>();
-      else run.template operator()<false>();
+      if (switched) run.template operator()<true, true>();
+      else if (conduction) run.template operator()<true, false>();
+      else run.template operator()<false, false>();
       double *fa = &f[(size_t)a * bs];
       const double *va = &y[(size_t)a * bs + lv];
       const double acc[3] = {LaneTotal(s.ax), LaneTotal(s.ay), LaneTotal(s.az)};

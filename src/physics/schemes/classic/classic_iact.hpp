@@ -16,7 +16,8 @@
 //               src/physics/schemes/dissipation_iact.hpp
 //  conductivity de_a/dt += sum_b m_b alpha_u v_u (e_a - e_b) / rho_ab  r_hat . gradbar_a W_ab
 //               with v_u = sqrt(|P_a - P_b| / rho_ab) (Price 2008, J. Comput. Phys. 227,
-//               10040, eqs. 28 and 30)
+//               10040, eqs. 28 and 30); with the conductivity switch alpha_u = (alpha_u,a +
+//               alpha_u,b) / 2 (SPHENIX, Borrow et al. 2022, MNRAS 511, 2367, section 2.5)
 #pragma once
 
 #include <petscsys.h>
@@ -43,11 +44,13 @@ struct Fields {
   const double *xw, *y, *rho, *cs, *inv_h, *dwscale, *pfac, *bal, *mass, *p, *e;
   int bs, lv;
   double alpha, beta, alpha_u;
+  const double *acf = nullptr;  // alpha_u per particle (the conductivity switch), else none
 };
 
 // Particle a's values, read once per particle.
 struct Particle {
   double rho, c, ih, ks, pfac, bal, p, e, v0, v1, v2;
+  double acf;  // alpha_u (the conductivity switch; 0 without)
 };
 
 // The sums over a's pairs, in fixed lanes (src/physics/lane_sums.hpp): acceleration, de/dt,
@@ -61,12 +64,21 @@ template <int D>
 inline Particle Load(const Fields &F, PetscInt a) {
   const double *va = &F.y[(size_t)a * F.bs + F.lv];
   return Particle{F.rho[a],  F.cs[a], F.inv_h[a], F.dwscale[a], F.pfac[a], F.bal[a],
-                  F.p[a],    F.e[a],  va[0],      D > 1 ? va[1] : 0,      D > 2 ? va[2] : 0};
+                  F.p[a],    F.e[a],  va[0],      D > 1 ? va[1] : 0,      D > 2 ? va[2] : 0,
+                  F.acf ? F.acf[a] : 0.0};
+}
+
+// The pair's conductivity coefficient: constant, or the mean of the two particles' alpha_u.
+template <bool Switched>
+inline double PairAlphaU(const Fields &F, const Particle &A, size_t b) {
+  if constexpr (Switched) return F.alpha_u * 0.5 * (A.acf + F.acf[b]);
+  else return F.alpha_u;
 }
 
 // The terms of pair (a, b) at separation dx (minimum image), distance r, added to lane l.
-// With or without the conductivity, a compile-time choice (no dead arithmetic in the loop).
-template <int D, bool Conduction, class Profile>
+// With or without the conductivity and its switch, compile-time choices (no dead arithmetic in
+// the loop).
+template <int D, bool Conduction, class Profile, bool Switched = false>
 inline void Pair(const Fields &F, const Particle &A, const Profile &profile, size_t b,
                  double dx0, double dx1, double dx2, double r, int l, Sums &s) {
   const double *__restrict y = F.y;
@@ -96,7 +108,8 @@ inline void Pair(const Fields &F, const Particle &A, const Profile &profile, siz
   double de = A.pfac * m_b * vgrad_a + 0.25 * m_b * pi * vr * (g_a + g_b);
   // Conductivity (Price 2008) with the averaged kernel gradient.
   if constexpr (Conduction)
-    de += 0.5 * m_b * (dw_a + dw_b) * ConductivityFlux(F.alpha_u, A.p, F.p[b], A.e, F.e[b], inv_rho_ab);
+    de += 0.5 * m_b * (dw_a + dw_b) *
+          ConductivityFlux(PairAlphaU<Switched>(F, A, b), A.p, F.p[b], A.e, F.e[b], inv_rho_ab);
   s.de[l] += de;
   s.dr[l] += m_b * vgrad_a;
   s.vsig[l] = std::max(s.vsig[l], v_sig_ab);

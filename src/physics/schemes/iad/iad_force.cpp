@@ -19,13 +19,14 @@ template <int D, class Profile>
 void Hydro::IadForcePassT(const double *y, double *f) {
   const int bs = layout_.bs, lv = layout_.v;
   const bool energy = layout_.HasEnergy(), continuity = layout_.HasDensity();
-  const bool conduction = energy && opts_.ac_alpha > 0;
+  const bool switched = !ac_coef_.empty();  // the conductivity switch: alpha_u per particle
+  const bool conduction = energy && (opts_.ac_alpha > 0 || switched);
   const bool reconstruct = opts_.av_reconstruct;
   const double alpha = opts_.av_switch == ViscositySwitch::kCullenDehnen ? 1.0 : opts_.av_alpha;
   const iad::Fields fields{{xw_.data(), y, aux_.rho.data(), aux_.sound_speed.data(), inv_h_.data(),
                             dwscale_.data(), iad_pfac_.data(), balsara_.data(), mass_.data(),
                             aux_.pressure.data(), energy_.data(), bs, lv, alpha, opts_.av_beta,
-                            opts_.ac_alpha},
+                            switched ? 1.0 : opts_.ac_alpha, switched ? ac_coef_.data() : nullptr},
                            iad_wscale_.data(), iad_c_.data(),
                            reconstruct ? iad_grad_v_.data() : nullptr};
   const MinimumImage mi(box_);
@@ -45,12 +46,14 @@ void Hydro::IadForcePassT(const double *y, double *f) {
       const size_t m = CanonicalPairs(a, list, r, len, inv_h_.data(), pb, pr);
       const iad::Particle A = iad::Load<D>(fields, a);
       classic::Sums s;
-      auto run = [&]<bool Conduction, bool Reconstruct>() {
+      auto run = [&]<bool Conduction, bool Reconstruct, bool Switched = false>() {
         ForEachPairLane<D>(mi, xw, a, pb, pr, m, [&](int l, size_t b, double dx0, double dx1, double dx2, double rr) {
-          iad::Pair<D, Conduction, Reconstruct>(fields, A, profile, b, dx0, dx1, dx2, rr, l, s);
+          iad::Pair<D, Conduction, Reconstruct, Profile, Switched>(fields, A, profile, b, dx0, dx1, dx2, rr, l, s);
         });
       };
-      if (conduction && reconstruct) run.template operator()<true, true>();
+      if (switched && reconstruct) run.template operator()<true, true, true>();
+      else if (switched) run.template operator()<true, false, true>();
+      else if (conduction && reconstruct) run.template operator()<true, true>();
       else if (conduction) run.template operator()<true, false>();
       else if (reconstruct) run.template operator()<false, true>();
       else run.template operator()<false, false>();

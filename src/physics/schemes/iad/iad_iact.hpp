@@ -165,7 +165,7 @@ inline Particle Load(const Fields &F, PetscInt a) {
 
 // The terms of pair (a, b) at separation dx (minimum image), distance r, added to lane l. With
 // or without conductivity and reconstruction, compile-time choices.
-template <int D, bool Conduction, bool Reconstruct, class Profile>
+template <int D, bool Conduction, bool Reconstruct, class Profile, bool Switched = false>
 inline void Pair(const Fields &F, const Particle &A, const Profile &profile, size_t b,
                  double dx0, double dx1, double dx2, double r, int l, classic::Sums &s) {
   const classic::Fields &B = F.base;
@@ -213,7 +213,9 @@ inline void Pair(const Fields &F, const Particle &A, const Profile &profile, siz
   // Conductivity (Price 2008) with r_hat . (G_a + G_b) / 2.
   if constexpr (Conduction) {
     const double rg = 0.5 * ((ga0 + gb0) * dx0 + (ga1 + gb1) * dx1 + (ga2 + gb2) * dx2) * inv_r;
-    de += m_b * rg * classic::ConductivityFlux(B.alpha_u, A.base.p, B.p[b], A.base.e, B.e[b], inv_rho_ab);
+    de += m_b * rg *
+          classic::ConductivityFlux(classic::PairAlphaU<Switched>(B, A.base, b), A.base.p, B.p[b], A.base.e,
+                                    B.e[b], inv_rho_ab);
   }
   s.de[l] += de;
   s.dr[l] += m_b * vg_a;
