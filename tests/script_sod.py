@@ -84,6 +84,14 @@ with tempfile.TemporaryDirectory() as tmp:
           f"{r.get('fevals')} F evaluations < 1.2 x the default's {base['fevals']}"
           + ("" if ok_run(r) else ": " + r["log"][-400:]))
 
+    # 4c. The conductivity switch (alpha_u in Y): its measured L1 (0.00234, between the constant
+    # alpha_u = 1's 0.00262 and no conductivity's 0.00231) with a margin, at the default's cost.
+    r = run("-sph_ac_switch", "sphenix", folder=tmp)
+    good = ok_run(r) and r["l1_rho"] < 0.0026 and r["fevals"] < 1.2 * base["fevals"]
+    check(good, f"-sph_ac_switch sphenix: L1(rho) {r.get('l1_rho', float('nan')):.5f} < 0.0026, "
+          f"{r.get('fevals')} F evaluations < 1.2 x the default's {base['fevals']}"
+          + ("" if ok_run(r) else ": " + r["log"][-400:]))
+
     # 5. Snapshots: layout, XDMF sidecar, restart from the first snapshot reproduces the run.
     snap0 = os.path.join(tmp, "sod1d_0000.hdf5")
     snap1 = os.path.join(tmp, "sod1d_0001.hdf5")
