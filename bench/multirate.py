@@ -3,22 +3,29 @@
 against the single-rate default (-ts_type arkode) on blast problems where most of the gas is
 cold, with SWIFT's figures on the same Sedov problem as reference constants.
 
-Cases (by default only the first; --all runs every one, --threads sets OMP_NUM_THREADS):
+Cases (by default only the first; --all runs every one, --case NAME one of them, --threads sets
+OMP_NUM_THREADS):
   sedov32   Sedov 3-D, 32^3 particles, gamma = 1.4, t = 0.05 (options/sedov3d.opts)
   sedov48   the same at 48^3
   noh3d     Noh 3-D (options/noh3d.opts)
+  blob3d    the blob test (Agertz et al. 2007; options/blob3d.opts): a cloud of radius
+            R = 0.15, 10 times denser than the gas around it, in pressure equilibrium, in a
+            Mach 2.7 wind; box 1 x 1 x 2, ambient spacing 1/20 (15864 ambient, 1088 cloud
+            particles), gamma = 5/3, t = 2 tau_cr = 0.544. No exact solution: the retained cloud
+            mass fraction at the end instead of L1, and |dp|/|p| (src/scenes/blob.cpp).
 For each: wall time, particle updates (arkode: F evaluations x N; mri: rows of F computed,
-the per-step classifications included), slow steps, redone steps, mean fast class, the scene's
-L1 errors against the exact solution where it has one (Sedov: inside the shock radius, and over
-all particles as SWIFT reports it), and the relative energy change. Each
+the per-step classifications included), slow steps, redone steps, mean fast class, steps per
+level (mri: steps of each class, slowest first; kdkbins: particle steps begun on each level
+L, step T / 2^L), the scene's L1 errors against the exact solution where it has one (Sedov:
+inside the shock radius, and over all particles as SWIFT reports it), and the relative energy
+change. Each
 case runs single-rate and multirate one after the other on the same machine state; quote the
 ratios, not the wall times, when others share the machine. Writes multirate.csv in OUTDIR.
 
 Methods: arkode (single rate, the shipped default), mri (two classes, MRIStep; and nested
-classes, -mr_classes) and kdkbins (the SWIFT-style KDK leapfrog on time bins, the baseline). Not built: the shock-cloud ("blob")
-case (docs/multirate.md).
+classes, -mr_classes) and kdkbins (the SWIFT-style KDK leapfrog on time bins, the baseline).
 
-Usage: bench/multirate.py [--all] [--threads N] [EXE] [OUTDIR]   (from the repository root)
+Usage: bench/multirate.py [--all | --case NAME] [--threads N] [EXE] [OUTDIR]   (from the repository root)
 """
 import csv
 import os
@@ -46,6 +53,11 @@ if "--threads" in args:
     i = args.index("--threads")
     threads = args[i + 1]
     del args[i:i + 2]
+only = None
+if "--case" in args:
+    i = args.index("--case")
+    only = args[i + 1]
+    del args[i:i + 2]
 args = [a for a in args if a != "--all"]
 exe = args[0] if args else "build/sphark"
 out = args[1] if len(args) > 1 else "out/multirate"
@@ -56,6 +68,7 @@ CASES = {
     "sedov32": ("sedov3d.opts", ["-scene_n", "32", "-sph_gamma", "1.4"], 32 ** 3),
     "sedov48": ("sedov3d.opts", ["-scene_n", "48", "-sph_gamma", "1.4"], 48 ** 3),
     "noh3d": ("noh3d.opts", [], None),
+    "blob3d": ("blob3d.opts", ["-scene_n", "20", "-scene_r", "0.15", "-scene_length", "2"], None),
 }
 # Every method at the settings its figures in docs/multirate.md were taken with (the issue's
 # "shipped options": arkode at rtol = atol = 1e-6, CFL 0.3), not the scene file's own integrator
@@ -66,6 +79,14 @@ METHODS = {"arkode (single rate)": ["-ts_type", "arkode", "-ts_rtol", "1e-6", "-
            "mri 4 classes, ratio 3": ["-ts_type", "mri", "-sph_cfl", "0.3", "-mr_classes", "4", "-mr_ratio", "3"],
            "kdkbins (time bins)": ["-ts_type", "kdkbins", "-sph_cfl", "0.3"],
            "kdkbins -sph_cfl 0.1": ["-ts_type", "kdkbins", "-sph_cfl", "0.1"]}
+# The blob has no earlier measurement to repeat: the single-rate runs at the options file's own
+# settings (arkode at 1e-2, CFL 0.8) and at the tight reference (1e-6, CFL 0.3).
+CASE_METHODS = {"blob3d": {"arkode (options file)": ["-ts_type", "arkode"],
+                           "arkode (single rate)": METHODS["arkode (single rate)"],
+                           "mri (two classes)": METHODS["mri (two classes)"],
+                           "mri 3 classes, ratio 3": METHODS["mri 3 classes, ratio 3"],
+                           "kdkbins (time bins)": METHODS["kdkbins (time bins)"],
+                           "kdkbins -sph_cfl 0.1": METHODS["kdkbins -sph_cfl 0.1"]}}
 
 
 def run(opts, extra, method):
@@ -86,6 +107,12 @@ def run(opts, extra, method):
     row["L1_rho_inside"] = float(l1[-1]) if l1 else float("nan")
     l1a = re.findall(r"L1\(rho,all\) (\S+)", o)
     row["L1_rho_all"] = float(l1a[-1]) if l1a else float("nan")
+    for key in ("cloud_frac", "dp_rel"):
+        found = re.findall(key + r" (\S+)", o)
+        row[key] = float(found[-1]) if found else float("nan")
+    lv = re.search(r"Multirate classes \(slowest first\): steps ([\d ]+),", o) or \
+        re.search(r"Time bins, particle steps per level \(level:steps\): (.*)", o)
+    row["levels"] = lv.group(1).strip() if lv else ""
     kb = re.search(r"Time bins: (\d+) particle updates, (\d+) ticks, (\d+) wake-ups", o)
     if kb:
         row.update(updates=int(kb.group(1)), slow_steps=int(kb.group(2)), redone=0,
@@ -101,9 +128,9 @@ def run(opts, extra, method):
 
 rows = []
 for name, (opts, extra, npart) in CASES.items():
-    if not run_all and name != "sedov32":
+    if (only and name != only) or (not only and not run_all and name != "sedov32"):
         continue
-    for method, margs in METHODS.items():
+    for method, margs in CASE_METHODS.get(name, METHODS).items():
         row, n = run(opts, extra, margs)
         npart = npart or n
         if "updates" not in row and npart:
@@ -113,7 +140,9 @@ for name, (opts, extra, npart) in CASES.items():
         print(f"{name:8s} {method:22s} wall {row['wall_s']:7.2f} s  updates {row.get('updates', 0) / 1e6:7.2f} M"
               f"  steps {row['steps']:5d}  L1(rho, r<R) {row['L1_rho_inside']:.4f}  L1(rho, all) {row['L1_rho_all']:.4f}"
               f"  dE/E {row['dE_E']:+.2e}"
-              + (f"  redone {row['redone']}  mean fast {row['mean_fast']:.0f}" if "redone" in row else ""),
+              + (f"  redone {row['redone']}  mean fast {row['mean_fast']:.0f}" if "redone" in row else "")
+              + (f"  cloud_frac {row['cloud_frac']:.4f}  dp_rel {row['dp_rel']:.1e}" if name.startswith("blob") else "")
+              + (f"  steps per level {row['levels']}" if row["levels"] else ""),
               flush=True)
 
 print("\nSWIFT 0.9 on Sedov 3-D 32^3 (reference constants, 2 threads):")
@@ -127,7 +156,7 @@ for r in rows:
               f" (target <= 0.165), |dE/E| {abs(r['dE_E']):.1e} (target <= 1e-3)")
 with open(os.path.join(out, "multirate.csv"), "w", newline="") as f:
     keys = ["case", "method", "wall_s", "updates", "steps", "rejected", "F", "slow_steps", "redone",
-            "fast_steps", "mean_fast", "L1_rho_inside", "L1_rho_all", "dE_E"]
+            "fast_steps", "mean_fast", "levels", "L1_rho_inside", "L1_rho_all", "cloud_frac", "dp_rel", "dE_E"]
     w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
     w.writeheader()
     for r in rows:

@@ -639,9 +639,15 @@ PetscErrorCode RunHydroChecked() {
     TimeBinStats ks;
     PetscBool kdk;
     PetscCall(GetTimeBinStats(c.ts, &ks, &kdk));
-    if (kdk)
+    if (kdk) {
       PetscCall(PetscPrintf(PETSC_COMM_WORLD, "Time bins: %lld particle updates, %lld ticks, %lld wake-ups\n",
                             (long long)ks.particle_updates, (long long)ks.ticks, (long long)ks.woken));
+      // Particle steps begun on each level (step T / 2^L of the run's span T), the used ones.
+      PetscCall(PetscPrintf(PETSC_COMM_WORLD, "Time bins, particle steps per level (level:steps):"));
+      for (size_t l = 0; l < ks.per_level.size(); ++l)
+        if (ks.per_level[l]) PetscCall(PetscPrintf(PETSC_COMM_WORLD, " %zu:%lld", l, (long long)ks.per_level[l]));
+      PetscCall(PetscPrintf(PETSC_COMM_WORLD, "\n"));
+    }
   }
   PetscInt jac_evaluations, jac_colours, jac_rebuilds;
   c.problem.ColouringStats(&jac_evaluations, &jac_colours, &jac_rebuilds);

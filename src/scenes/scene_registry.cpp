@@ -23,6 +23,8 @@ std::unique_ptr<Scene> MakeDiffusion1D();
 std::unique_ptr<Scene> MakeDiffusion2D();
 std::unique_ptr<Scene> MakeShearWave2D();
 std::unique_ptr<Scene> MakeCooling();
+std::unique_ptr<Scene> MakeBlob2D();
+std::unique_ptr<Scene> MakeBlob3D();
 
 namespace {
 struct SceneEntry {
@@ -48,6 +50,8 @@ const SceneEntry kScenes[] = {
     {"diffusion2d", MakeDiffusion2D},
     {"shearwave2d", MakeShearWave2D},
     {"cooling", MakeCooling},
+    {"blob2d", MakeBlob2D},
+    {"blob3d", MakeBlob3D},
 };
 }  // namespace
 
