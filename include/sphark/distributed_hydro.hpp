@@ -44,10 +44,12 @@
 
 namespace sphark {
 
-// Morton keys (21 bits per axis over the positions' bounding box) of n points (3 values each).
+// Morton keys of n points (3 values each): 21 bits per axis, one scale for all axes (the
+// longest extent of the positions' bounding box), so the curve's cells are cubes.
 std::vector<std::uint64_t> MortonKeys(const double *x, PetscInt n, int dim);
 
-// The same over the bounding box lo..hi (dim values each): keys comparable between calls.
+// The same over the bounding box lo..hi (dim values each; scale from its longest extent): keys
+// comparable between calls.
 std::vector<std::uint64_t> MortonKeys(const double *x, PetscInt n, int dim, const double *lo, const double *hi);
 
 // The owner rank (0..size-1) of every particle: the order by (key, index) cut at equal shares

@@ -25,13 +25,17 @@ std::vector<std::uint64_t> MortonKeys(const double *x, PetscInt n, int dim) {
 
 std::vector<std::uint64_t> MortonKeys(const double *x, PetscInt n, int dim, const double *lo,
                                       const double *hi) {
-  double scale[3] = {0, 0, 0};
-  for (int k = 0; k < dim; ++k) scale[k] = hi[k] > lo[k] ? 2097151.0 / (hi[k] - lo[k]) : 0.0;  // 21 bits per axis
+  // One scale for all axes, over the longest extent: the curve's cells are cubes, so its first
+  // cuts go across the longest axis (an elongated box scaled per axis would be cut across its
+  // short axes, the largest interfaces). Shorter axes use the low part of their 21 bits.
+  double extent = 0;
+  for (int k = 0; k < dim; ++k) extent = std::max(extent, hi[k] - lo[k]);
+  const double scale = extent > 0 ? 2097151.0 / extent : 0.0;
   std::vector<std::uint64_t> keys(n, 0);
   for (PetscInt a = 0; a < n; ++a) {
     std::uint64_t c[3] = {0, 0, 0}, key = 0;
     for (int k = 0; k < dim; ++k)
-      c[k] = (std::uint64_t)std::clamp((x[3 * (size_t)a + k] - lo[k]) * scale[k], 0.0, 2097151.0);
+      c[k] = (std::uint64_t)std::clamp((x[3 * (size_t)a + k] - lo[k]) * scale, 0.0, 2097151.0);
     for (int bit = 0; bit < 21; ++bit)  // bit b of axis k to bit dim b + k
       for (int k = 0; k < dim; ++k) key |= ((c[k] >> bit) & 1ULL) << (dim * bit + k);
     keys[a] = key;
