@@ -63,6 +63,37 @@ PetscErrorCode AssignOwners(int size, const std::vector<std::uint64_t> &keys,
 PetscErrorCode DecomposeByKey(MPI_Comm comm, const std::vector<std::uint64_t> &keys,
                               const std::vector<double> &weight, std::vector<PetscInt> *mine);
 
+// Relative margin of the ghost layers' tests (rounding of the distances).
+inline constexpr double kGhostMargin = 1e-9;
+
+// A ghost pattern: the local set (this rank's owned particles and copies of the other ranks'
+// particles within reach), sorted by global index, and the PetscSF that fills it (roots: the
+// owned particles in their order; leaves: the local set, the owned ones included).
+struct GhostPattern {
+  GhostPattern() = default;
+  GhostPattern(const GhostPattern &) = delete;
+  GhostPattern &operator=(const GhostPattern &) = delete;
+  ~GhostPattern() {
+    PetscBool finalised = PETSC_FALSE;
+    (void)PetscFinalized(&finalised);
+    if (!finalised) (void)PetscSFDestroy(&sf);
+  }
+  PetscSF sf = nullptr;
+  std::vector<std::int64_t> gid;       // global index of each local particle (ascending)
+  std::vector<PetscInt> owned_local;   // local index of owned particle i
+  double bounds[8] = {0, 0, 0, 0, 0, 0, 0, 0};  // this rank's box (lo, hi), largest radius, any
+};
+
+// Builds p for the owned particles at wrapped positions xw (3 values each), layer radii radius
+// and global indices gid (one each): owned particle b is a ghost on rank r when the
+// minimum-image distance from b to r's bounding box is below max(R_r, R_b), R_r the largest
+// radius of r's particles. So every particle within R_a of an owned particle a is in a's local
+// set (|x_b - x_a| >= dist(b, box_r)). One MPI_Allgather of the boxes, an MPI_Alltoall and
+// MPI_Alltoallv of the exports, a PetscSFSetUp. Collective.
+PetscErrorCode BuildGhostPattern(MPI_Comm comm, const Box &box, const double *xw,
+                                 const std::vector<double> &radius, const std::vector<std::int64_t> &gid,
+                                 GhostPattern *p);
+
 class DistributedHydro {
  public:
   DistributedHydro() = default;

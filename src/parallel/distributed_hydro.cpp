@@ -28,20 +28,8 @@ PetscErrorCode RegisterEvents() {
   PetscFunctionReturn(0);
 }
 
-// Squared minimum-image distance from x (wrapped) to the box [lo, hi] (wrapped coordinates).
-double BoxDistance2(const Box &box, const double *x, const double *lo, const double *hi) {
-  double s = 0;
-  for (int k = 0; k < box.dim; ++k) {
-    auto gap = [&](double u) { return u < lo[k] ? lo[k] - u : u > hi[k] ? u - hi[k] : 0.0; };
-    double g = gap(x[k]);
-    if (box.periodic[k]) g = std::min({g, gap(x[k] + box.len[k]), gap(x[k] - box.len[k])});
-    s += g * g;
-  }
-  return s;
-}
-
 // Rounding margins of the validity test (relative, and absolute in units of the box).
-constexpr double kRel = 1e-9;
+constexpr double kRel = kGhostMargin;
 // At most this many pattern builds within one evaluation (each widens the layer to the h just
 // found; the first evaluation may need two or three).
 constexpr int kMaxAttempts = 8;
@@ -165,69 +153,16 @@ PetscErrorCode DistributedHydro::BuildPattern(const double *y, const std::vector
   PetscCall(PetscLogEventBegin(ev_pattern, 0, 0, 0, 0));
   const int d = box_.dim, bs = layout_.bs;
   std::vector<double> xw(3 * (size_t)n_own_, 0.0);
-  double mine[8] = {INFINITY, INFINITY, INFINITY, -INFINITY, -INFINITY, -INFINITY, 0, 0};
-  // The box around images of the particles nearest the first one (on a periodic axis a set
-  // that straddles the wrap then gets a small box, not the whole axis).
   for (PetscInt i = 0; i < n_own_; ++i)
-    for (int k = 0; k < d; ++k) {
-      const double x = box_.wrap(k, y[(size_t)i * bs + layout_.r + k]);
-      xw[3 * (size_t)i + k] = x;
-      const double u = box_.periodic[k] ? xw[k] + box_.delta(k, x, xw[k]) : x;
-      mine[k] = std::min(mine[k], u);
-      mine[3 + k] = std::max(mine[3 + k], u);
-    }
-  for (PetscInt i = 0; i < n_own_; ++i) mine[6] = std::max(mine[6], radius[i]);
-  mine[7] = n_own_ > 0 ? 1 : 0;
-  std::copy(mine, mine + 8, bounds_);
-  std::vector<double> all(8 * (size_t)size_);
-  PetscCallMPI(MPI_Allgather(mine, 8, MPI_DOUBLE, all.data(), 8, MPI_DOUBLE, comm_));
-  // Exports: (owner offset, global index) per target rank.
-  std::vector<std::vector<std::int64_t>> out(size_);
-  for (PetscInt i = 0; i < n_own_; ++i)
-    for (int r = 0; r < size_; ++r) {
-      const double *b = &all[8 * (size_t)r];
-      if (r == rank_ || b[7] == 0) continue;
-      const double reach = std::max(b[6], radius[i]) * (1 + kRel);
-      if (BoxDistance2(box_, &xw[3 * (size_t)i], b, b + 3) < reach * reach) {
-        out[r].push_back(i);
-        out[r].push_back(gid_own_[i]);
-      }
-    }
-  std::vector<int> scount(size_), rcount(size_), sdispl(size_ + 1, 0), rdispl(size_ + 1, 0);
-  for (int r = 0; r < size_; ++r) scount[r] = (int)out[r].size();
-  PetscCallMPI(MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm_));
-  for (int r = 0; r < size_; ++r) {
-    sdispl[r + 1] = sdispl[r] + scount[r];
-    rdispl[r + 1] = rdispl[r] + rcount[r];
-  }
-  std::vector<std::int64_t> sbuf(sdispl[size_]), rbuf(rdispl[size_]);
-  for (int r = 0; r < size_; ++r) std::copy(out[r].begin(), out[r].end(), sbuf.begin() + sdispl[r]);
-  PetscCallMPI(MPI_Alltoallv(sbuf.data(), scount.data(), sdispl.data(), MPI_INT64_T, rbuf.data(),
-                             rcount.data(), rdispl.data(), MPI_INT64_T, comm_));
-  // The local set: (global index, owner, offset), sorted by global index.
-  struct Entry {
-    std::int64_t gid;
-    int rank;
-    PetscInt index;
-  };
-  std::vector<Entry> entries;
-  entries.reserve(n_own_ + rbuf.size() / 2);
-  for (PetscInt i = 0; i < n_own_; ++i) entries.push_back({gid_own_[i], rank_, i});
-  for (int r = 0; r < size_; ++r)
-    for (int j = rdispl[r]; j < rdispl[r + 1]; j += 2) entries.push_back({rbuf[j + 1], r, (PetscInt)rbuf[j]});
-  std::sort(entries.begin(), entries.end(), [](const Entry &a, const Entry &b) { return a.gid < b.gid; });
-  n_loc_ = (PetscInt)entries.size();
-  std::vector<PetscSFNode> remote(n_loc_);
-  owned_local_.assign(n_own_, -1);
-  for (PetscInt l = 0; l < n_loc_; ++l) {
-    remote[l].rank = entries[l].rank;
-    remote[l].index = entries[l].index;
-    if (entries[l].rank == rank_) owned_local_[entries[l].index] = l;
-  }
+    for (int k = 0; k < d; ++k) xw[3 * (size_t)i + k] = box_.wrap(k, y[(size_t)i * bs + layout_.r + k]);
+  GhostPattern p;
+  PetscCall(BuildGhostPattern(comm_, box_, xw.data(), radius, gid_own_, &p));
   PetscCall(PetscSFDestroy(&sf_));
-  PetscCall(PetscSFCreate(comm_, &sf_));
-  PetscCall(PetscSFSetGraph(sf_, n_own_, n_loc_, nullptr, PETSC_COPY_VALUES, remote.data(), PETSC_COPY_VALUES));
-  PetscCall(PetscSFSetUp(sf_));
+  sf_ = p.sf;
+  p.sf = nullptr;
+  owned_local_ = std::move(p.owned_local);
+  std::copy(p.bounds, p.bounds + 8, bounds_);
+  n_loc_ = (PetscInt)p.gid.size();
   // The local set's masses and, when known, smoothing lengths (the next lists' radii).
   std::vector<double> mass_loc(n_loc_), h_loc(n_loc_);
   PetscCall(PetscSFBcastBegin(sf_, MPI_DOUBLE, mass_own_.data(), mass_loc.data(), MPI_REPLACE));
