@@ -6,8 +6,9 @@
      (TSFunctionEval), in the ghost exchange (SPHGhostExchange: the PetscSF broadcasts) and in
      pattern builds (SPHGhostPattern), per F.
   2. 2 and 4 ranks: the measured ghost count and bytes per F against the cost model of
-     docs/parallel.md, evaluated on every rank's bounding box and layer radius as the run
-     prints them (-parallel_view_ranks).
+     docs/parallel.md (the particles within the layer radius of each rank's bounding box, at
+     the tube's initial number density, less its own), evaluated on every rank's box and layer
+     radius as the run prints them (-parallel_view_ranks).
   3. 4 and 8 ranks, oversubscribed, at nL = 16: correctness only (energy and L1 errors against
      the one-rank run's; the speed of an oversubscribed run means nothing).
 
@@ -70,20 +71,30 @@ def run(ranks, threads, nl, t, extra=()):
     return r
 
 
-def model(ranks, box_len=(2.0, 0.5, 0.5)):
-    """Ghosts per rank = its mean number density x the volume of its bounding box grown by the
-    layer radius R on each side, less the box (an axis the box spans whole, periodic, adds
-    nothing: its images are the rank's own particles)."""
+def particles_in_x(a, b, nl):
+    """Particles of the tube's initial lattices (x in [0, 1): 8 nL^3 per unit volume, x in
+    [1, 2): nL^3, periodic with period 2) per unit cross-section area, for x in [a, b]."""
+    def cumulative(x):  # from 0 to x, x any real
+        periods, r = divmod(x, 2.0)
+        return periods * 9 * nl ** 3 + 8 * nl ** 3 * min(r, 1.0) + nl ** 3 * max(r - 1.0, 0.0)
+    return cumulative(b) - cumulative(a)
+
+
+def model(ranks, nl, box_len=(2.0, 0.5, 0.5)):
+    """The ghosts of rank r are the other ranks' particles within its layer radius R of its
+    bounding box: the particles in the box grown by R on each side (an axis it then spans whole,
+    periodic, counts once), at the tube's number density (its two lattices), less the rank's own.
+    The box of a piece of the curve may hold other ranks' particles too (the cut is ragged): they
+    count, as the pattern imports them."""
     total = 0.0
     for r in ranks:
-        size = [hi - lo for lo, hi in zip(r["lo"], r["hi"])]
-        density = r["owned"] / max(size[0] * size[1] * size[2], 1e-300)
-        grown = 1.0
-        for k in range(3):
-            full = size[k] + 2 * r["layer"] >= box_len[k]
-            grown *= box_len[k] if full else size[k] + 2 * r["layer"]
-        vol = size[0] * size[1] * size[2]
-        total += density * (grown - vol)
+        area = 1.0
+        for k in (1, 2):
+            area *= min(r["hi"][k] - r["lo"][k] + 2 * r["layer"], box_len[k])
+        lo, hi = r["lo"][0] - r["layer"], r["hi"][0] + r["layer"]
+        if hi - lo >= box_len[0]:
+            lo, hi = 0.0, box_len[0]
+        total += area * particles_in_x(lo, hi, nl) - r["owned"]
     return total
 
 
@@ -102,7 +113,7 @@ print("   ghost exchange / F time on 2 ranks: %.1f%% (target <= 10%%)" % (100 * 
 print("\n2. ranks  ghosts measured  model   model/measured  bytes per F measured  model")
 c = run(4, 1, NL, T, ["-parallel_view_ranks"])
 for r, p in ((b, 2), (c, 4)):
-    g = model(r["ranks"])
+    g = model(r["ranks"], NL)
     print("   %d     %9d      %9.0f   %.3f          %12.4g        %.4g" % (
         p, r["ghosts"], g, g / max(r["ghosts"], 1), r["bytes"], g * 8 * (BS + AUX)))
 
