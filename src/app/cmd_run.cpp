@@ -427,8 +427,10 @@ PetscErrorCode RunHydroChecked() {
                "%s is at the run's end time %g: nothing to resume; give a later -ts_max_time to "
                "continue the run",
                input, t0);
-    PetscCheck(std::isfinite((double)tend) && tend > t0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
-               "-ts_max_time %g is not after the start time %g: give a later end time",
+    // tend == t0 is a run of no steps: the initial snapshot and its report only.
+    PetscCheck(std::isfinite((double)tend) && tend >= t0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
+               "-ts_max_time %g is before the start time %g: give a later end time (or the "
+               "start time itself for the initial snapshot only)",
                (double)tend, t0);
   }
   PetscCall(TSSetUp(c.ts));
@@ -639,9 +641,15 @@ PetscErrorCode RunHydroChecked() {
     TimeBinStats ks;
     PetscBool kdk;
     PetscCall(GetTimeBinStats(c.ts, &ks, &kdk));
-    if (kdk)
+    if (kdk) {
       PetscCall(PetscPrintf(PETSC_COMM_WORLD, "Time bins: %lld particle updates, %lld ticks, %lld wake-ups\n",
                             (long long)ks.particle_updates, (long long)ks.ticks, (long long)ks.woken));
+      // Particle steps begun on each level (step T / 2^L of the run's span T), the used ones.
+      PetscCall(PetscPrintf(PETSC_COMM_WORLD, "Time bins, particle steps per level (level:steps):"));
+      for (size_t l = 0; l < ks.per_level.size(); ++l)
+        if (ks.per_level[l]) PetscCall(PetscPrintf(PETSC_COMM_WORLD, " %zu:%lld", l, (long long)ks.per_level[l]));
+      PetscCall(PetscPrintf(PETSC_COMM_WORLD, "\n"));
+    }
   }
   PetscInt jac_evaluations, jac_colours, jac_rebuilds;
   c.problem.ColouringStats(&jac_evaluations, &jac_colours, &jac_rebuilds);
