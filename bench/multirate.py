@@ -25,7 +25,8 @@ ratios, not the wall times, when others share the machine. Writes multirate.csv 
 Methods: arkode (single rate, the shipped default), mri (two classes, MRIStep; and nested
 classes, -mr_classes) and kdkbins (the SWIFT-style KDK leapfrog on time bins, the baseline).
 
-Usage: bench/multirate.py [--all | --case NAME] [--threads N] [EXE] [OUTDIR]   (from the repository root)
+Usage: bench/multirate.py [--all | --case NAME] [--methods SUBSTRING] [--threads N] [EXE] [OUTDIR]
+(from the repository root; --methods runs only the methods whose name contains SUBSTRING)
 """
 import csv
 import os
@@ -57,6 +58,11 @@ only = None
 if "--case" in args:
     i = args.index("--case")
     only = args[i + 1]
+    del args[i:i + 2]
+methods_like = None
+if "--methods" in args:
+    i = args.index("--methods")
+    methods_like = args[i + 1]
     del args[i:i + 2]
 args = [a for a in args if a != "--all"]
 exe = args[0] if args else "build/sphark"
@@ -131,6 +137,8 @@ for name, (opts, extra, npart) in CASES.items():
     if (only and name != only) or (not only and not run_all and name != "sedov32"):
         continue
     for method, margs in CASE_METHODS.get(name, METHODS).items():
+        if methods_like and methods_like not in method:
+            continue
         row, n = run(opts, extra, margs)
         npart = npart or n
         if "updates" not in row and npart:

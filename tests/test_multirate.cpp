@@ -519,8 +519,8 @@ TEST(TimeBins, LimiterAndWakeUpKeepTheBlastsEnergy) {
                 (long long)kdk.stats().woken, dE[with]);
     VecDestroy(&v);
   }
-  // The stated bound at -sph_cfl 0.3 (measured 1.8e-3; SWIFT's on Sedov 3-D: 2.2e-3); without
-  // the limiter and the wake-up it was 0.44, SWIFT's +45%.
+  // The stated bound at -sph_cfl 0.3 (measured 1.5e-3 with the fine start, 1.8e-3 before it;
+  // SWIFT's on Sedov 3-D: 2.2e-3); without the limiter and the wake-up it is 0.55, SWIFT's +45%.
   EXPECT_LT(std::fabs(dE[1]), 3e-3);
   EXPECT_GT(std::fabs(dE[0]), 30 * std::fabs(dE[1])) << "without them the energy goes wrong";
   EXPECT_LT(updates[1], 0.5 * ticks[1] * n) << "individual steps: most particles sleep";

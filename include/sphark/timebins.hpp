@@ -19,6 +19,9 @@
 //            level is too low gets its step ended at the next tick of the demanded level, and its
 //            half kick corrected to the shortened step;
 //   kick 1   A to the half step, v_half = v + a dt_new/2.
+// At the start of a time line (-kdk_fine_start, on by default) every particle takes the finest
+// level in use: the initial state's levels would let cold gas next to a hot region step 4, 16,
+// ... times longer than the hot gas whose pressure is about to reach it.
 // Dissipation makes the forces velocity-dependent, so this is a leapfrog only approximately
 // (docs/multirate.md): energy is conserved to the time-step error, momentum to round-off only
 // where all particles share a step.
@@ -37,6 +40,8 @@ struct TimeBinOptions {
   PetscInt limiter = 2;        // -kdk_limiter: at most this many levels slower than a neighbour
   PetscBool wake = PETSC_TRUE; // -kdk_wake: wake-up of inactive particles (Durier & DV 2012)
   PetscInt max_level = 40;     // deepest level below the whole run's step
+  PetscBool fine_start = PETSC_TRUE;  // -kdk_fine_start: every particle starts on the finest
+                                      // level in use, and lengthens its step from there
 };
 
 struct TimeBinStats {

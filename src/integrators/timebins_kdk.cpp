@@ -78,6 +78,17 @@ PetscErrorCode TimeBinKDK::NewSteps(const std::vector<PetscInt> &active) {
   for (PetscInt a : active)
     for (const PetscInt *b = hydro_->list_begin(a); b != hydro_->list_end(a); ++b)
       level_[a] = std::max(level_[a], level_[*b] - delta);
+  // The start of the time line: every particle on the finest level in use (-kdk_fine_start).
+  // The levels of the initial state know nothing of the forces to come: next to a hot region the
+  // limiter's cascade let each ring of cold particles take 4 times the step of the ring inside
+  // it while the hot gas's pressure switched their force on within that step, and no wake-up
+  // fires there (the levels never change). From here each particle lengthens its step as the
+  // time line allows (step 4 above).
+  if (now_ == 0 && opts_.fine_start) {
+    int finest = 0;
+    for (PetscInt a : active) finest = std::max(finest, level_[a]);
+    for (PetscInt a : active) level_[a] = finest;
+  }
   for (PetscInt a : active) begin_[a] = now_;
   // Wake-up: inactive neighbours too slow for an active particle's new level.
   if (opts_.wake) {

@@ -5,7 +5,8 @@
 // end time (the next snapshot segment) starts a new time line from the synchronised state.
 // Exact final time MATCHSTEP; no interpolation, no rollback (TSEvent), no IFunction.
 //
-// Options (in -help under "Time-bin KDK options"): -kdk_limiter, -kdk_wake, -kdk_max_level.
+// Options (in -help under "Time-bin KDK options"): -kdk_limiter, -kdk_wake, -kdk_max_level,
+// -kdk_fine_start.
 #include <petsc/private/tsimpl.h>
 
 #include <new>
@@ -112,6 +113,7 @@ PetscErrorCode TSSetFromOptions_Kdk(TS ts, PetscOptionItems *PetscOptionsObject)
   PetscCall(PetscOptionsInt("-kdk_limiter", "Time-step limiter: at most this many levels slower than any neighbour", nullptr, o.limiter, &o.limiter, nullptr));
   PetscCall(PetscOptionsBool("-kdk_wake", "Wake-up of inactive particles (Durier & Dalla Vecchia 2012)", nullptr, o.wake, &o.wake, nullptr));
   PetscCall(PetscOptionsInt("-kdk_max_level", "Deepest time bin below the run's step (steps down to T / 2^level)", nullptr, o.max_level, &o.max_level, nullptr));
+  PetscCall(PetscOptionsBool("-kdk_fine_start", "Every particle starts on the finest level in use (the initial levels know nothing of the forces to come)", nullptr, o.fine_start, &o.fine_start, nullptr));
   PetscOptionsHeadEnd();
   PetscCheck(o.limiter >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-kdk_limiter %" PetscInt_FMT " is negative: give 0 or more levels", o.limiter);
