@@ -59,7 +59,7 @@ with tempfile.TemporaryDirectory() as tmp:
               + " ".join(f"{g:.4f}" for g in got))
 
     # 2. Other integrators at CFL 0.3, t = 2 tau_cr. Measured (dp_rel, cloud_axis, |dE/E|):
-    #    leapfrog 1.7e-16..4.6e-15, 1.5e-12, 4.5e-3; kdkbins 1.1e-4, 4.5e-12, 2.7e-5;
+    #    leapfrog 1.7e-16..4.6e-15, 1.5e-12, 4.5e-3; kdkbins 1.0e-4, 4.5e-13, 2.4e-5;
     #    mri 2.5e-6, 2.7e-13, 2.6e-6.
     for ts, dp_bound, axis_bound, de_bound in [("basicsymplectic", 1e-13, 1e-9, 6e-3),
                                                ("kdkbins", 5e-4, 1e-9, 1e-4),
