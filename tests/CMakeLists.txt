@@ -97,6 +97,10 @@ endif()
 add_executable(pario_tool ${CMAKE_CURRENT_SOURCE_DIR}/mpi/pario_tool.cpp ${PROJECT_SOURCE_DIR}/src/app/cli.cpp)
 target_include_directories(pario_tool PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(pario_tool PRIVATE sphark)
+if(TEST script_parallel_density)
+  set_tests_properties(script_parallel_density PROPERTIES PROCESSORS 2 ENVIRONMENT
+                       "OMP_NUM_THREADS=1;MPIEXEC=${MPIEXEC_EXECUTABLE}")
+endif()
 if(TEST script_parallel_io)
   set_tests_properties(script_parallel_io PROPERTIES ENVIRONMENT
                        "OMP_NUM_THREADS=1;SPHARK_PARIO_TOOL=$<TARGET_FILE:pario_tool>;MPIEXEC=${MPIEXEC_EXECUTABLE}")

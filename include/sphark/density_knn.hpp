@@ -30,4 +30,10 @@ struct KnnDensityResult {
 PetscErrorCode KnnDensity(const ParticleSet &parts, PetscInt k, const std::vector<Kernel> &kernels,
                           KnnDensityResult *result);
 
+// The same for the particles which[0..count) of parts only (row j of result is which[j]'s, bit
+// for bit what KnnDensity gives it when parts holds every particle within its h), their
+// neighbours taken from all of parts: a rank's owned particles among its ghosts.
+PetscErrorCode KnnDensityOf(const ParticleSet &parts, const PetscInt *which, PetscInt count, PetscInt k,
+                            const std::vector<Kernel> &kernels, KnnDensityResult *result);
+
 }  // namespace sphark

@@ -89,6 +89,14 @@ class KdTree {
   // beyond that, so on periodic axes k must be small relative to n.
   PetscErrorCode KNearestAll(PetscInt k, PetscInt *index, double *r2) const;
 
+  // The same lists for the particles which[0..count) only, written to rows 0..count (row j is
+  // particle which[j]'s, bit for bit what KNearestAll gives it), the half-period check made on
+  // them only (check false: none; the lists are then only upper bounds of distances beyond
+  // half a period). For a rank's owned particles among its ghosts, whose own lists are
+  // incomplete.
+  PetscErrorCode KNearestOf(const PetscInt *which, PetscInt count, PetscInt k, PetscInt *index,
+                            double *r2, bool check = true) const;
+
   // k nearest particles of an arbitrary point q (dim coordinates, wrapped into the box on
   // periodic axes), ascending by (r2, index). The same errors as KNearestAll. scratch is one per
   // thread; this implementation needs none (the search works in index/r2), so it is left
@@ -182,7 +190,7 @@ class KdTree {
   PetscInt KNearestT(const double *q, PetscInt skip, PetscInt m, PetscInt *hidx, double *hr2,
                      double bound) const;
   template <int D>
-  PetscErrorCode KNearestAllT(PetscInt k, PetscInt *index, double *r2) const;
+  PetscErrorCode KNearestAllT(PetscInt k, PetscInt *index, double *r2, const PetscInt *row_of, bool check) const;
   template <int D>
   PetscErrorCode WithinAllT(const double *radius, NeighbourList *list) const;
   template <int D>

@@ -1,6 +1,8 @@
 // `sphark density`: the seed's exercise. Computes h_a = distance to the k-th nearest particle
 // (a itself counted first) and rho_a = sum_b m_b W(r_ab, h_a) for one or more kernels, and
 // writes a GADGET/SWIFT-layout HDF5 file with SmoothingLength, Density and Density_<kernel>.
+// On several MPI ranks the search runs with ghosts (sphark/distributed_density.hpp) and the
+// file is written collectively; its contents do not depend on the number of ranks.
 #include <omp.h>
 #include <petsctime.h>
 
@@ -14,7 +16,9 @@
 
 #include "app/cli.hpp"
 #include "app/commands.hpp"
+#include "parallel/gather.hpp"
 #include "sphark/density_knn.hpp"
+#include "sphark/distributed_density.hpp"
 #include "sphark/initial_conditions.hpp"
 #include "sphark/checkpoint.hpp"
 #include "sphark/collective.hpp"
@@ -92,10 +96,13 @@ PetscErrorCode ReadOptions(DensityOptions *o) {
 PetscErrorCode LoadParticles(const DensityOptions &o, ParticleSet *parts) {
   PetscFunctionBeginUser;
   if (o.input[0]) {
-    // Collective: each rank reads a block of rows (all of them on one rank).
+    // Collective: every rank reads every row (on several ranks each then keeps its share,
+    // DistributedKnnDensity).
     PetscInt64 n;
     PetscCall(SnapshotCount(PETSC_COMM_WORLD, o.input, &n));
-    PetscCall(SnapshotRead(PETSC_COMM_WORLD, o.input, BlockRows(PETSC_COMM_WORLD, n), o.periodic, parts));
+    RowRange rows;
+    rows.end = n;
+    PetscCall(SnapshotRead(PETSC_COMM_WORLD, o.input, rows, o.periodic, parts));
     PetscCall(PetscPrintf(PETSC_COMM_WORLD, "Read %" PetscInt_FMT " particles (%d-D) from %s\n",
                           parts->size(), parts->box.dim, o.input));
     PetscFunctionReturn(0);
@@ -147,8 +154,6 @@ PetscErrorCode RunDensityChecked() {
   PetscCall(cli::CheckUnusedOptions());
   PetscMPIInt size;
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
-  PetscCheck(size == 1, PETSC_COMM_WORLD, PETSC_ERR_SUP,
-             "sphark density runs on one MPI rank (threads: OMP_NUM_THREADS); got %d ranks", size);
   PetscCall(CollectiveCheck(PETSC_COMM_WORLD, [&]() { return CheckWritable(o.output); }));
   PetscCheck(o.input[0] || o.n >= 1, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-ic_n must be positive");
   if (!o.input[0])  // positions, masses, IDs, h, the k-NN lists and one density per kernel
@@ -167,14 +172,36 @@ PetscErrorCode RunDensityChecked() {
 
   PetscLogDouble t0, t1;
   PetscCall(PetscTime(&t0));
-  KnnDensityResult res;
-  PetscCall(KnnDensity(parts, o.knn, kernels, &res));
+  KnnDensityResult res;  // of every particle, in the one-rank order (the summary below)
+  // The file's particles and fields: this rank's (all of them on one rank).
+  const ParticleSet *own = &parts;
+  const KnnDensityResult *own_res = &res;
+  DistributedDensity dist;
+  if (size == 1) {
+    PetscCall(KnnDensity(parts, o.knn, kernels, &res));
+  } else {
+    PetscCall(DistributedKnnDensity(PETSC_COMM_WORLD, parts, o.knn, kernels, &dist));
+    own = &dist.own;
+    own_res = &dist.result;
+    res = dist.result;
+    PetscCall(GatherGlobalOrder(PETSC_COMM_WORLD, dist.gid, 1, &res.h));
+    for (auto &rho : res.rho) PetscCall(GatherGlobalOrder(PETSC_COMM_WORLD, dist.gid, 1, &rho));
+  }
   PetscCall(PetscTime(&t1));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                         "k-NN (k = %" PetscInt_FMT ") and density with %zu kernel(s): %.3f s "
                         "(%.3f us per particle, %d threads)\n",
                         o.knn, kernels.size(), t1 - t0, 1e6 * (t1 - t0) / parts.size(),
                         omp_get_max_threads()));
+  if (size > 1) {
+    double in[2] = {(double)dist.ghosts, (double)dist.own.size()}, mx[2], sum[2];
+    PetscCallMPI(MPI_Allreduce(in, mx, 2, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD));
+    PetscCallMPI(MPI_Allreduce(in, sum, 2, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD));
+    PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                          "parallel: %d ranks, owned at most %.0f, ghosts %.0f in all (%.1f%% of the "
+                          "particles, at most %.0f on one rank)\n",
+                          size, mx[1], sum[0], 100 * sum[0] / std::max(sum[1], 1.0), mx[0]));
+  }
   PetscCall(PetscPrintf(PETSC_COMM_WORLD, "h: min %.4g  median %.4g  max %.4g\n",
                         *std::min_element(res.h.begin(), res.h.end()), Quantile(res.h, 0.5),
                         *std::max_element(res.h.begin(), res.h.end())));
@@ -193,11 +220,12 @@ PetscErrorCode RunDensityChecked() {
   }
 
   // Output: SmoothingLength, Density (main kernel), Density_<kernel> for each kernel.
+  // (Each rank hands its own particles; the file is in ID order whatever the rank count.)
   std::vector<SnapshotField> fields = {
-      {"SmoothingLength", res.h.data(), 1, "Distance to the k-th nearest particle (itself first)", {0, 1, 0}},
-      {"Density", res.rho[0].data(), 1, std::string("SPH density, kernel ") + kernels[0].name(), {1, -3, 0}}};
+      {"SmoothingLength", own_res->h.data(), 1, "Distance to the k-th nearest particle (itself first)", {0, 1, 0}},
+      {"Density", own_res->rho[0].data(), 1, std::string("SPH density, kernel ") + kernels[0].name(), {1, -3, 0}}};
   for (size_t s = 0; s < kernels.size(); ++s)
-    fields.push_back({std::string("Density_") + kernels[s].name(), res.rho[s].data(), 1,
+    fields.push_back({std::string("Density_") + kernels[s].name(), own_res->rho[s].data(), 1,
                       std::string("SPH density, kernel ") + kernels[s].description(), {1, -3, 0}});
   std::string kernel_list;
   for (const auto &k : o.kernels) kernel_list += (kernel_list.empty() ? "" : ",") + k;
@@ -217,7 +245,7 @@ PetscErrorCode RunDensityChecked() {
     params.push_back({"ic_plummer_mass", std::to_string(o.plummer.mass)});
     params.push_back({"ic_plummer_rmax", std::to_string(o.plummer.r_max)});
   }
-  PetscCall(SnapshotWrite(PETSC_COMM_WORLD, o.output, parts, fields, params, info));  // collective
+  PetscCall(SnapshotWrite(PETSC_COMM_WORLD, o.output, *own, fields, params, info));  // collective
   PetscCall(PetscPrintf(PETSC_COMM_WORLD, "Wrote %s\n", o.output));
   PetscFunctionReturn(0);
 }

@@ -344,8 +344,11 @@ PetscInt KdTree::KNearestT(const double *q, PetscInt skip, PetscInt m, PetscInt 
 
 // --- k nearest of every particle ------------------------------------------------------------
 // Queries in tree order; particle i's own slot 0 is itself, the search fills slots 1..k-1.
+// row_of: particle i's row of the output (negative: not queried); null: row i for every i.
+// check: the half-period check.
 template <int D>
-PetscErrorCode KdTree::KNearestAllT(PetscInt k, PetscInt *index, double *r2) const {
+PetscErrorCode KdTree::KNearestAllT(PetscInt k, PetscInt *index, double *r2, const PetscInt *row_of,
+                                    bool check) const {
   PetscFunctionBeginUser;
   int axis;
   const double half2 = HalfPeriod2(&axis);
@@ -362,8 +365,10 @@ PetscErrorCode KdTree::KNearestAllT(PetscInt k, PetscInt *index, double *r2) con
 #pragma omp for schedule(dynamic, kQueryChunk)
     for (PetscInt t = 0; t < n; ++t) {
       const PetscInt i = perm_[t];
-      PetscInt *oi = index + (size_t)i * k;
-      double *orr = r2 + (size_t)i * k;
+      const PetscInt row = row_of ? row_of[i] : i;
+      if (row < 0) continue;
+      PetscInt *oi = index + (size_t)row * k;
+      double *orr = r2 + (size_t)row * k;
       oi[0] = i;
       orr[0] = 0;
       double q[3];
@@ -372,7 +377,7 @@ PetscErrorCode KdTree::KNearestAllT(PetscInt k, PetscInt *index, double *r2) con
         if (KNearestT<D>(q, t, m, oi + 1, orr + 1, predicted) < m) KNearestT<D>(q, t, m, oi + 1, orr + 1, inf);
         predicted = kPredictionSlack * orr[m];
       }
-      if (orr[m] > half2) bad = std::min(bad, i);
+      if (check && orr[m] > half2) bad = std::min(bad, row);
     }
   }
   if (bad < n)
@@ -380,7 +385,7 @@ PetscErrorCode KdTree::KNearestAllT(PetscInt k, PetscInt *index, double *r2) con
             "The %" PetscInt_FMT "-th nearest neighbour of particle %" PetscInt_FMT
             " is at distance %g, more than half the periodic length %g of axis %d: minimum-image "
             "neighbours are not meaningful that far; use a smaller k (or more particles)",
-            k, bad, std::sqrt(r2[(size_t)bad * k + k - 1]), box_.len[axis], axis);
+            k, index[(size_t)bad * k], std::sqrt(r2[(size_t)bad * k + k - 1]), box_.len[axis], axis);
   PetscFunctionReturn(0);
 }
 
@@ -392,9 +397,31 @@ PetscErrorCode KdTree::KNearestAll(PetscInt k, PetscInt *index, double *r2) cons
             "k = %" PetscInt_FMT " must be between 1 and the number of particles %" PetscInt_FMT, k, n_);
   PetscCheck(index && r2, PETSC_COMM_SELF, PETSC_ERR_ARG_NULL, "Null output array");
   switch (dim_) {
-    case 1: PetscCall(KNearestAllT<1>(k, index, r2)); break;
-    case 2: PetscCall(KNearestAllT<2>(k, index, r2)); break;
-    default: PetscCall(KNearestAllT<3>(k, index, r2)); break;
+    case 1: PetscCall(KNearestAllT<1>(k, index, r2, nullptr, true)); break;
+    case 2: PetscCall(KNearestAllT<2>(k, index, r2, nullptr, true)); break;
+    default: PetscCall(KNearestAllT<3>(k, index, r2, nullptr, true)); break;
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode KdTree::KNearestOf(const PetscInt *which, PetscInt count, PetscInt k, PetscInt *index,
+                                  double *r2, bool check) const {
+  PetscFunctionBeginUser;
+  PetscCheck(n_ > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "The k-d tree has not been built");
+  if (k < 1 || k > n_)
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+            "k = %" PetscInt_FMT " must be between 1 and the number of particles %" PetscInt_FMT, k, n_);
+  PetscCheck((index && r2) || count == 0, PETSC_COMM_SELF, PETSC_ERR_ARG_NULL, "Null output array");
+  std::vector<PetscInt> row_of(n_, -1);
+  for (PetscInt j = 0; j < count; ++j) {
+    PetscCheck(which[j] >= 0 && which[j] < n_, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+               "KNearestOf: particle %" PetscInt_FMT " of %" PetscInt_FMT, which[j], n_);
+    row_of[which[j]] = j;
+  }
+  switch (dim_) {
+    case 1: PetscCall(KNearestAllT<1>(k, index, r2, row_of.data(), check)); break;
+    case 2: PetscCall(KNearestAllT<2>(k, index, r2, row_of.data(), check)); break;
+    default: PetscCall(KNearestAllT<3>(k, index, r2, row_of.data(), check)); break;
   }
   PetscFunctionReturn(0);
 }

@@ -27,25 +27,42 @@ PetscErrorCode GatherField(MPI_Comm comm, MPI_Datatype type, const std::vector<i
   PetscFunctionReturn(0);
 }
 
-}  // namespace
-
-PetscErrorCode GatherStateView(MPI_Comm comm, const std::vector<std::int64_t> &gid, ProblemStateView *v) {
+// Every rank's particle count and where each gathered particle goes: its global index.
+PetscErrorCode GatherPlaces(MPI_Comm comm, const std::vector<std::int64_t> &gid, std::vector<int> *counts,
+                            std::vector<PetscInt> *where) {
   PetscFunctionBeginUser;
   PetscMPIInt size;
   PetscCallMPI(MPI_Comm_size(comm, &size));
-  std::vector<int> counts(size);
+  counts->assign(size, 0);
   const int n = (int)gid.size();
-  PetscCallMPI(MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm));
-  // Where each gathered particle goes: its global index.
+  PetscCallMPI(MPI_Allgather(&n, 1, MPI_INT, counts->data(), 1, MPI_INT, comm));
   std::vector<std::int64_t> g = gid;
+  std::vector<int> displ(size + 1, 0);
+  for (int r = 0; r < size; ++r) displ[r + 1] = displ[r] + (*counts)[r];
+  std::vector<std::int64_t> all(displ[size]);
+  PetscCallMPI(MPI_Allgatherv(g.data(), n, MPI_INT64_T, all.data(), counts->data(), displ.data(), MPI_INT64_T, comm));
+  where->assign(all.begin(), all.end());
+  PetscFunctionReturn(0);
+}
+
+}  // namespace
+
+PetscErrorCode GatherGlobalOrder(MPI_Comm comm, const std::vector<std::int64_t> &gid, int width,
+                                 std::vector<double> *field) {
+  PetscFunctionBeginUser;
+  std::vector<int> counts;
   std::vector<PetscInt> where;
-  {
-    std::vector<int> displ(size + 1, 0);
-    for (int r = 0; r < size; ++r) displ[r + 1] = displ[r] + counts[r];
-    std::vector<std::int64_t> all(displ[size]);
-    PetscCallMPI(MPI_Allgatherv(g.data(), n, MPI_INT64_T, all.data(), counts.data(), displ.data(), MPI_INT64_T, comm));
-    where.assign(all.begin(), all.end());
-  }
+  PetscCall(GatherPlaces(comm, gid, &counts, &where));
+  PetscCall(GatherField(comm, MPI_DOUBLE, counts, where, width, field));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode GatherStateView(MPI_Comm comm, const std::vector<std::int64_t> &gid, ProblemStateView *v) {
+  PetscFunctionBeginUser;
+  std::vector<int> counts;
+  std::vector<PetscInt> where;
+  PetscCall(GatherPlaces(comm, gid, &counts, &where));
+  const int n = (int)gid.size();
   PetscCall(GatherField(comm, MPI_DOUBLE, counts, where, 3, &v->parts.x));
   PetscCall(GatherField(comm, MPI_DOUBLE, counts, where, 1, &v->parts.mass));
   PetscCall(GatherField(comm, MPI_INT64_T, counts, where, 1, &v->parts.id));

@@ -18,4 +18,8 @@ namespace sphark {
 // every particle, in global-index order, on every rank. Collective.
 PetscErrorCode GatherStateView(MPI_Comm comm, const std::vector<std::int64_t> &gid, ProblemStateView *v);
 
+// The same for one field of width values per particle. Collective.
+PetscErrorCode GatherGlobalOrder(MPI_Comm comm, const std::vector<std::int64_t> &gid, int width,
+                                 std::vector<double> *field);
+
 }  // namespace sphark

@@ -5,6 +5,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -14,6 +15,13 @@ namespace sphark {
 
 PetscErrorCode KnnDensity(const ParticleSet &parts, PetscInt k, const std::vector<Kernel> &kernels,
                           KnnDensityResult *result) {
+  PetscFunctionBeginUser;
+  PetscCall(KnnDensityOf(parts, nullptr, parts.size(), k, kernels, result));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode KnnDensityOf(const ParticleSet &parts, const PetscInt *which, PetscInt count, PetscInt k,
+                            const std::vector<Kernel> &kernels, KnnDensityResult *result) {
   PetscFunctionBeginUser;
   const PetscInt n = parts.size();
   PetscCheck(k >= 2, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
@@ -33,8 +41,9 @@ PetscErrorCode KnnDensity(const ParticleSet &parts, PetscInt k, const std::vecto
   PetscCall(tree.Build(parts.x.data(), n, 3, parts.box));
   const Box &box = tree.box();
   const size_t nk = kernels.size();
-  result->h.assign(n, 0.0);
-  result->rho.assign(nk, std::vector<double>(n, 0.0));
+  const PetscInt rows = which ? count : n;
+  result->h.assign(rows, 0.0);
+  result->rho.assign(nk, std::vector<double>(rows, 0.0));
 
   // Half the smallest periodic side: beyond it minimum image is ambiguous.
   double half_box = INFINITY;
@@ -44,13 +53,15 @@ PetscErrorCode KnnDensity(const ParticleSet &parts, PetscInt k, const std::vecto
   // All k-nearest lists at once (the tree queries them in its own, cache-friendly order).
   // (new[] without value-initialisation: the search writes every entry, in parallel, so the
   // first-touch page faults are spread over the threads instead of a serial zero fill.)
-  std::unique_ptr<PetscInt[]> index(new PetscInt[(size_t)n * k]);
-  std::unique_ptr<double[]> r2(new double[(size_t)n * k]);
-  PetscCall(tree.KNearestAll(k, index.get(), r2.get()));
+  std::unique_ptr<PetscInt[]> index(new PetscInt[(size_t)rows * k]);
+  std::unique_ptr<double[]> r2(new double[(size_t)rows * k]);
+  // (A subset is checked below, its message naming the particle's ID.)
+  if (which) PetscCall(tree.KNearestOf(which, count, k, index.get(), r2.get(), false));
+  else PetscCall(tree.KNearestAll(k, index.get(), r2.get()));
   PetscInt too_wide = -1;
   const PetscErrorCode query_error = 0;
 #pragma omp parallel for schedule(static)
-  for (PetscInt a = 0; a < n; ++a) {
+  for (PetscInt a = 0; a < rows; ++a) {
     const PetscInt *ia = &index[(size_t)a * k];
     const double *ra = &r2[(size_t)a * k];
     const double h = std::sqrt(ra[k - 1]);
@@ -68,6 +79,10 @@ PetscErrorCode KnnDensity(const ParticleSet &parts, PetscInt k, const std::vecto
     }
   }
   PetscCheck(!query_error, PETSC_COMM_SELF, PETSC_ERR_LIB, "The neighbour search failed");
+  PetscCheck(too_wide < 0 || !which, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "The particle with ID %" PetscInt64_FMT " has h = %g, more than half the periodic box "
+             "(%g): lower -density_knn or use more particles",
+             (PetscInt64)parts.id[which[std::max<PetscInt>(too_wide, 0)]], too_wide >= 0 ? result->h[too_wide] : 0.0, half_box);
   PetscCheck(too_wide < 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
              "Particle %" PetscInt_FMT " has h = %g, more than half the periodic box (%g): "
              "lower -density_knn or use more particles",
