@@ -198,6 +198,26 @@ TEST_P(NeighbourCase, KNearestAllMatchesBruteForce) {
   ExpectKNearestAllMatches(tree_, x_, box_, 1);
 }
 
+// The lists of a subset (every third particle, in reverse order) are the same rows of
+// KNearestAll, bit for bit (sphark density on several ranks relies on it).
+TEST_P(NeighbourCase, KNearestOfEqualsKNearestAllRows) {
+  const PetscInt n = tree_.size(), k = std::min<PetscInt>(16, n);
+  std::vector<PetscInt> index((size_t)n * k), which;
+  std::vector<double> r2((size_t)n * k);
+  ASSERT_EQ(tree_.KNearestAll(k, index.data(), r2.data()), 0);
+  for (PetscInt i = n - 1; i >= 0; i -= 3) which.push_back(i);
+  const PetscInt m = (PetscInt)which.size();
+  std::vector<PetscInt> sindex((size_t)m * k, -7);
+  std::vector<double> sr2((size_t)m * k, -7.0);
+  ASSERT_EQ(tree_.KNearestOf(which.data(), m, k, sindex.data(), sr2.data()), 0);
+  PetscInt mismatches = 0;
+  for (PetscInt j = 0; j < m; ++j)
+    for (PetscInt s = 0; s < k; ++s)
+      mismatches += sindex[(size_t)j * k + s] != index[(size_t)which[j] * k + s] ||
+                    sr2[(size_t)j * k + s] != r2[(size_t)which[j] * k + s];
+  EXPECT_EQ(mismatches, 0);
+}
+
 TEST_P(NeighbourCase, WithinAllMatchesBruteForce) {
   std::mt19937_64 rng(99);
   std::uniform_real_distribution<double> u(0.5, 1.5);
