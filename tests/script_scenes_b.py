@@ -53,11 +53,12 @@ with tempfile.TemporaryDirectory() as tmp:
     check(no_ac["rc"] == 0 and c0 < -0.12, f"square2d no AC: corners round off, corner_rel {c0:+.4f} < -0.12")
     check(ac["rc"] == 0 and c1 > -0.03, f"square2d AC: corners kept, corner_rel {c1:+.4f} > -0.03")
 
-    # 3. Kelvin-Helmholtz 32^2 with options/kh2d.opts (quintic, Balsara, leapfrog), t = 1: M(0)
-    #    is the seed 0.01; after the initial transient (minimum near t = 0.4) the mode grows at
-    #    every snapshot, the fitted rate over [0.5, 1] exceeds 1.2 (measured 1.67) and M(1) > 0.013
-    #    (measured 0.0164); without the Balsara switch the viscosity damps it (M(1) measured
-    #    0.0036: asserted < 0.008).
+    # 3. Kelvin-Helmholtz 32^2 with options/kh2d.opts (IAD with the reconstructed viscosity,
+    #    quintic, Balsara, ARKODE BS3 at 1e-2), t = 1: M(0) is the seed 0.01; after the initial
+    #    transient (minimum near t = 0.4) the mode grows at every snapshot, the fitted rate over
+    #    [0.5, 1] exceeds 1.6 (measured 2.11; the former classic default's was 1.67, bound 1.2) and
+    #    M(1) > 0.016 (measured 0.0197; classic 0.0164, bound 0.013); with the classic scheme and
+    #    no Balsara switch the viscosity damps it (M(1) measured 0.0038: asserted < 0.008).
     def kh_series(*args, name):
         r = run("kh2d", "-scene_n", "32", "-ts_max_time", "1", "-snapshot_dt", "0.1", *args,
                 folder=os.path.join(tmp, name))
@@ -71,11 +72,12 @@ with tempfile.TemporaryDirectory() as tmp:
         grows = all(b > a for a, b in zip(amps[4:], amps[5:]))
         check(grows, "kh2d: M grows at every snapshot from t = 0.4 to 1: " + " ".join(f"{a:.4f}" for a in amps[4:]))
         rate = (math.log(amps[10]) - math.log(amps[5])) / 0.5
-        check(rate > 1.2, f"kh2d: growth rate over [0.5, 1] = {rate:.3f} > 1.2 (measured 1.67)")
-        check(amps[10] > 0.013, f"kh2d: M(1) = {amps[10]:.5f} > 0.013 (measured 0.0164)")
-    kh0, amps0 = kh_series("-sph_av_switch", "none", name="kh0")
+        check(rate > 1.6, f"kh2d: growth rate over [0.5, 1] = {rate:.3f} > 1.6 (measured 2.11)")
+        check(amps[10] > 0.016, f"kh2d: M(1) = {amps[10]:.5f} > 0.016 (measured 0.0197)")
+    kh0, amps0 = kh_series("-sph_scheme", "classic", "-sph_av_reconstruct", "false", "-sph_av_switch", "none",
+                           name="kh0")
     check(kh0["rc"] == 0 and len(amps0) == 11 and amps0[-1] < 0.008,
-          f"kh2d without the Balsara switch: M(1) = {amps0[-1] if amps0 else float('nan'):.5f} < 0.008 (viscosity damps the mode)")
+          f"kh2d, classic scheme without the Balsara switch: M(1) = {amps0[-1] if amps0 else float('nan'):.5f} < 0.008 (viscosity damps the mode)")
 
     # 3b. The equal-mass hexagonal lattice (-scene_lattice hex -scene_masses equal), n = 32, at
     #     t = 0: one mass, total mass 3/2, summation density within 3% of rho(y) (measured 2.7%),
