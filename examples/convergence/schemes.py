@@ -7,7 +7,9 @@ Writes schemes.csv, schemes.md (the table as docs/verification.md shows it) and 
 (error against resolution per scene) in the output folder.
 
 Schemes (SCHEMES below: a name and the options it adds, per dimension):
-    classic   the defaults (cubic spline, alpha = 1 or the scene's own switch)
+    classic   -sph_scheme classic with the scene file's kernel and switch (cubic spline, alpha = 1
+              or the scene's own switch; gresho.opts and kh2d.opts ship the IAD scheme, which
+              this turns off; their kernel and switch settings stay)
     +CD10     -sph_av_switch cullen-dehnen (time-dependent viscosity, docs/hydro.md)
     +C4       +CD10 with the Wendland C4 kernel at its default eta
     +C4 N200  +CD10 with Wendland C4 at Dehnen & Aly's neighbour numbers: N_H 200 in 3-D, 60 in
@@ -36,7 +38,8 @@ exe = args[0] if args else "build/sphark"
 out = args[1] if len(args) > 1 else "out/convergence"
 os.makedirs(out, exist_ok=True)
 
-CD = ["-sph_av_switch", "cullen-dehnen"]
+CLASSIC = ["-sph_scheme", "classic", "-sph_av_reconstruct", "false"]
+CD = CLASSIC + ["-sph_av_switch", "cullen-dehnen"]
 # The limiter is the switch: no Balsara or time-dependent factor on top.
 IAD = ["-sph_scheme", "iad", "-sph_av_reconstruct", "-sph_av_switch", "none"]
 C4 = ["-sph_kernel", "wendland4"]
@@ -48,7 +51,7 @@ def neighbours(n1, n2, n3):
 
 
 SCHEMES = {
-    "classic": lambda d: [],
+    "classic": lambda d: CLASSIC,
     "+CD10": lambda d: CD,
     "+C4": lambda d: CD + C4,
     "+C4 N200": lambda d: CD + C4 + neighbours(8.74, 60, 200)(d),
