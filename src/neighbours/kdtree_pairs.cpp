@@ -9,7 +9,8 @@
 // whose boxes come within max(R of its points, R of theirs) of its own box (one traversal per
 // leaf instead of one per point); each point then prunes those leaves by its own distance bound
 // and tests the survivors' points two at a time (SSE2), against max(R_i^2, R_j^2) per pair.
-// Each list is then sorted by index, so that it is the same sequence whatever tree found it.
+// Each list is then put in index order (a transpose of the symmetric lists, no sort), so that
+// it is the same sequence whatever tree found it.
 // Distances are minimum-image: a radius beyond half a periodic side finds each particle once, at
 // its nearest image.
 #include <omp.h>
@@ -141,13 +142,42 @@ PetscErrorCode KdTree::SymmetricWithinT(const double *radius, std::vector<PetscI
   (*offset)[0] = 0;
   for (PetscInt i = 0; i < n; ++i) (*offset)[i + 1] = (*offset)[i] + count[i];
   index->resize((size_t)(*offset)[n]);
-#pragma omp parallel for schedule(dynamic, 256) num_threads(nthreads)
-  for (PetscInt i = 0; i < n; ++i) {
-    const PetscInt *from = buffers[owner[i]].data() + start[i];
-    PetscInt *to = index->data() + (*offset)[i];
-    std::copy(from, from + count[i], to);
-    std::sort(to, to + count[i]);
+  // Every list in index order without a sort: the lists are symmetric (j in list(i) exactly
+  // when i in list(j)), so writing j into the lists of the members of list(j), for j in
+  // increasing order, fills every list in increasing order (a transpose). Thread t takes the j
+  // of one block of indices and writes each list(i) from where the entries of list(i) below its
+  // block end: those are counted first.
+  const PetscInt block = (n + nthreads - 1) / nthreads;
+  std::vector<PetscInt> cursor((size_t)nthreads * n), end((size_t)nthreads * n);  // nthreads x n
+#pragma omp parallel num_threads(nthreads)
+  {
+#pragma omp for schedule(static)
+    for (PetscInt i = 0; i < n; ++i) {
+      const PetscInt *from = buffers[owner[i]].data() + start[i];
+      PetscInt at = (*offset)[i];
+      for (int t = 0; t < nthreads; ++t) {  // block t of list(i) starts after its entries below t block
+        cursor[(size_t)t * n + i] = at;
+        if (t + 1 == nthreads) {
+          at = (*offset)[i + 1];
+        } else {
+          const PetscInt upto = (t + 1) * block;
+          PetscInt below = 0;
+          for (PetscInt c = 0; c < count[i]; ++c) below += from[c] < upto;
+          at = (*offset)[i] + below;
+        }
+        end[(size_t)t * n + i] = at;
+      }
+    }
+    const int t = omp_get_thread_num();
+    PetscInt *cur = &cursor[(size_t)t * n], *to = index->data();
+    for (PetscInt j = t * block; j < std::min(n, (t + 1) * block); ++j) {
+      const PetscInt *from = buffers[owner[j]].data() + start[j];
+      for (PetscInt c = 0; c < count[j]; ++c) to[cur[from[c]]++] = j;
+    }
   }
+  // Each list got exactly its own entries (the symmetry of the test, checked).
+  PetscCheck(std::equal(cursor.begin(), cursor.end(), end.begin()), PETSC_COMM_SELF, PETSC_ERR_PLIB,
+             "The neighbour lists are not symmetric: the transpose does not fill them");
   PetscFunctionReturn(0);
 }
 
