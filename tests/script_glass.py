@@ -89,10 +89,13 @@ with tempfile.TemporaryDirectory() as tmp:
     # 5. The 3-D sound wave on a glass relaxed in the run (no file): 8^3, A = 1e-2, one period;
     #    the wave speed is measured by the phase fit (c_fit/c - 1): on the 8^3 lattice the wave is
     #    5% slow (measured -0.051), on the glass it is fast instead (measured +0.043).
-    r_l = run("soundwave3d", "-scene_n", "8", "-scene_amplitude", "1e-2", "-ts_atol", "1e-4",
+    #    (The classic scheme with the cubic spline, as these figures were measured: the shipped
+    #    file has IAD with Wendland C4.)
+    classic = ["-sph_scheme", "classic", "-sph_kernel", "cubic", "-sph_neighbours", "0"]
+    r_l = run("soundwave3d", "-scene_n", "8", "-scene_amplitude", "1e-2", "-ts_atol", "1e-4", *classic,
               folder=os.path.join(tmp, "swl"))
     r_g = run("soundwave3d", "-scene_n", "8", "-scene_amplitude", "1e-2", "-ts_atol", "1e-4",
-              "-scene_ic", "glass", folder=os.path.join(tmp, "swg"))
+              "-scene_ic", "glass", *classic, folder=os.path.join(tmp, "swg"))
     cl, cg = last(r_l, "c_fit/c-1"), last(r_g, "c_fit/c-1")
     check(r_l["rc"] == 0 and -0.07 < cl < -0.035, f"soundwave3d 8^3 lattice: c_fit/c - 1 = {cl:+.4f} in (-0.07, -0.035)" + why(r_l))
     check(r_g["rc"] == 0 and 0.02 < cg < 0.065 and "relaxed in" in r_g["log"],

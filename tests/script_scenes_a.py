@@ -191,10 +191,16 @@ with tempfile.TemporaryDirectory() as tmp:
     # --- 6. The 3-D scenes at 8^3 (smoke tests: the resolved runs take minutes) ----------------
     r = run("soundwave3d", "-scene_n", "8", folder=os.path.join(tmp, "sw3d"))
     ev = r["final"].get("L1(v)/cA", float("nan"))
-    # Measured 0.22683 (a phase error: the cubic spline at the default eta on a cubic lattice
-    # propagates sound 4-6% too fast at any resolution): margin 1.1.
-    check(ok_run(r, "L1(v)/cA") and ev < 0.25,
-          f"soundwave3d 8^3 runs, L1(v)/cA = {ev:.5g} < 0.25" + why(r))
+    # Measured 0.181 with the shipped IAD + Wendland C4 at 100 neighbours (the classic scheme with
+    # the cubic spline: 0.22683, bound 0.25, a phase error of 4-6% at any resolution).
+    check(ok_run(r, "L1(v)/cA") and ev < 0.2,
+          f"soundwave3d 8^3 runs, L1(v)/cA = {ev:.5g} < 0.2" + why(r))
+    # The wave speed at the shipped 16^3: -1.58% measured (it converges at second order, -0.43%
+    # at 32^3); the classic scheme on this lattice: -4.2%.
+    r = run("soundwave3d", folder=os.path.join(tmp, "sw3d16"))
+    cf = r["final"].get("c_fit/c-1", float("nan"))
+    check(ok_run(r, "c_fit/c-1") and -0.02 < cf < -0.012,
+          f"soundwave3d 16^3: c_fit/c - 1 = {cf:+.5f} in (-0.02, -0.012)" + why(r))
     folder = os.path.join(tmp, "noh3d")
     r = run("noh3d", "-scene_n", "8", folder=folder)
     # Measured 60 steps: margin 1.3 (at 8^3 the shock is unresolved: only that it runs).

@@ -60,22 +60,27 @@ SCHEMES = {
 }
 TIGHT = ["-ts_type", "arkode", "-ts_rtol", "1e-6", "-ts_atol", "1e-6", "-sph_cfl", "0.3"]
 WAVE = ["-ts_type", "arkode", "-ts_rtol", "1e-8", "-ts_atol", "1e-10", "-sph_cfl", "0.3"]
+# The options files that ship another scheme (gresho.opts: IAD, Wendland C4 at 60 neighbours;
+# soundwave3d.opts: IAD, Wendland C4 at 100) are taken back to the study's baseline (the cubic
+# spline at its default eta, gresho with the Balsara switch) before each column's options.
+GRESHO_BASE = ["-sph_kernel", "cubic", "-sph_neighbours", "0", "-sph_av_switch", "balsara"]
+SOUND3D_BASE = ["-sph_kernel", "cubic", "-sph_neighbours", "0"]
 # (name, options file, resolution flag, resolutions, dimension, figures printed by the scene
-#  (the first is the one fitted), integrator options)
+#  (the first is the one fitted), integrator options and baseline resets)
 SCENES = [
     ("sod1d", "sod1d.opts", "-scene_n", [450, 900], 1, ["L1(rho)"], TIGHT),
     ("soundwave1d", "soundwave1d.opts", "-scene_n", [32, 64], 1, ["L1(v)/cA", "c_fit/c-1"], WAVE),
-    ("gresho", "gresho.opts", "-scene_n", [32, 48, 64], 2, ["L1(v_phi)"], TIGHT),
+    ("gresho", "gresho.opts", "-scene_n", [32, 48, 64], 2, ["L1(v_phi)"], TIGHT + GRESHO_BASE),
     ("noh2d", "noh2d.opts", "-scene_n", [32, 48], 2, ["rho_post"], TIGHT),
     ("sedov2d", "sedov2d.opts", "-scene_n", [32, 64], 2, ["L1(rho)", "rho_max"], TIGHT),
     ("kh2d", "kh2d.opts", "-scene_n", [64, 128], 2, ["mode_amplitude"], []),
-    ("soundwave3d", "soundwave3d.opts", "-scene_n", [12, 16], 3, ["L1(v)/cA", "c_fit/c-1"], WAVE),
+    ("soundwave3d", "soundwave3d.opts", "-scene_n", [12, 16], 3, ["L1(v)/cA", "c_fit/c-1"], WAVE + SOUND3D_BASE),
     ("sod3d", "sod3d.opts", "-scene_nl", [16, 24], 3, ["L1(rho)"], TIGHT),
     # Glass starts (relaxed in each run with its kernel and eta), the 3-D wave speed on a glass,
     # and Lecoanet et al.'s Kelvin-Helmholtz mode amplitude at t = 1.
-    ("gresho_glass", "gresho.opts", "-scene_n", [24, 32, 48], 2, ["L1(v_phi)"], TIGHT + ["-scene_ic", "glass"]),
+    ("gresho_glass", "gresho.opts", "-scene_n", [24, 32, 48], 2, ["L1(v_phi)"], TIGHT + GRESHO_BASE + ["-scene_ic", "glass"]),
     ("soundwave3d_glass", "soundwave3d.opts", "-scene_n", [12, 16], 3, ["c_fit/c-1"],
-     WAVE + ["-scene_ic", "glass", "-scene_amplitude", "1e-2"]),
+     WAVE + SOUND3D_BASE + ["-scene_ic", "glass", "-scene_amplitude", "1e-2"]),
     ("kh_lecoanet", "kh_lecoanet.opts", "-scene_n", [32, 64], 2, ["mode_amplitude"], TIGHT + ["-ts_max_time", "1"]),
 ]
 only = flags.get("only", "").split(",") if flags.get("only") else None
