@@ -28,6 +28,7 @@
 
 #include "physics/lane_sums.hpp"
 #include "physics/schemes/dissipation_iact.hpp"
+#include "util/target_clones.hpp"
 
 namespace sphark::classic {
 
@@ -70,7 +71,7 @@ inline Particle Load(const Fields &F, PetscInt a) {
 
 // The pair's conductivity coefficient: constant, or the mean of the two particles' alpha_u.
 template <bool Switched>
-inline double PairAlphaU(const Fields &F, const Particle &A, size_t b) {
+SPHARK_INLINE double PairAlphaU(const Fields &F, const Particle &A, size_t b) {
   if constexpr (Switched) return F.alpha_u * 0.5 * (A.acf + F.acf[b]);
   else return F.alpha_u;
 }
@@ -79,7 +80,7 @@ inline double PairAlphaU(const Fields &F, const Particle &A, size_t b) {
 // With or without the conductivity and its switch, compile-time choices (no dead arithmetic in
 // the loop).
 template <int D, bool Conduction, class Profile, bool Switched = false>
-inline void Pair(const Fields &F, const Particle &A, const Profile &profile, size_t b,
+SPHARK_INLINE void Pair(const Fields &F, const Particle &A, const Profile &profile, size_t b,
                  double dx0, double dx1, double dx2, double r, int l, Sums &s) {
   const double *__restrict y = F.y;
   const int bs = F.bs, lv = F.lv;
