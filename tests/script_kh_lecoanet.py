@@ -54,15 +54,20 @@ with tempfile.TemporaryDirectory() as tmp:
         # S(0): the continuum integral of -c ln c over the tanh profile is 0.08225; the kernel
         # smoothing of the colours widens the layers (measured 0.0893 at n = 32, 0.0841 at 64).
         check(0 < s[0] / 0.08225 - 1 < 0.12, f"mixing S(0) = {s[0]:.5f}: within 12% above the continuum 0.08225")
-        check(all(b >= a - 1e-6 for a, b in zip(s, s[1:])) and s[-1] > s[0],
-              f"mixing S does not fall and grows: {s[0]:.6f} -> {s[-1]:.6f}")
+        # S is the entropy of the kernel-smoothed colour, which moves with the particle
+        # arrangement as well as with mixing: before the roll-up it stays at S(0) to 1e-3 (the IAD
+        # scheme: a dip of 4.6e-4 at t = 0.8, measured; the classic scheme never fell), then grows.
+        dip = max(0.0, max(s[0] - v for v in s)) / s[0]
+        check(dip < 1e-3 and s[-1] > s[0],
+              f"mixing S falls by at most 1e-3 of S(0) ({dip:.1e}) and grows: {s[0]:.6f} -> {s[-1]:.6f}")
         # Growth: log M fitted over [0.4, 1] (after the initial transient, the seed is not the
-        # eigenmode) at 78% of the linear rate at this resolution (measured 2.77 / 3.53); asserted
-        # between 60% and 100%; and M(1) > 4 M(0.4) (measured 5.1).
+        # eigenmode) at 98% of the linear rate at this resolution with the shipped IAD scheme
+        # (measured 3.469 / 3.533; the classic scheme's 78%, bound 60%); asserted between 90% and
+        # 100%; and M(1) > 4 M(0.4) (measured 7.7; classic 5.1).
         ts = np.arange(11) * 0.1
         rate = np.polyfit(ts[4:], np.log(m[4:]), 1)[0]
-        check(0.60 * sigma0 < rate < 1.0 * sigma0,
-              f"growth rate over [0.4, 1] = {rate:.3f}: {rate / sigma0:.3f} of the linear {sigma0:.3f}, in (0.60, 1.0)")
+        check(0.90 * sigma0 < rate < 1.0 * sigma0,
+              f"growth rate over [0.4, 1] = {rate:.3f}: {rate / sigma0:.3f} of the linear {sigma0:.3f}, in (0.90, 1.0)")
         check(m[10] > 4 * m[4], f"M(1) = {m[10]:.4f} > 4 M(0.4) = {4 * m[4]:.4f}")
         # The plot script recomputes M from the snapshots: it agrees with the run's.
         p = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "examples", "plot_kh_lecoanet.py"), folder,
