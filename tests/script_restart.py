@@ -20,6 +20,7 @@ Usage: script_restart.py SPHARK_EXE SOURCE_DIR
 import hashlib
 import os
 import shlex
+import shutil
 import signal
 import subprocess
 import sys
@@ -93,7 +94,16 @@ def kill_and_resume(tmp, label, scene, args, bound, delay=0.3):
     """Interrupts a run, resumes it, compares every snapshot with the uninterrupted run."""
     a, b = os.path.join(tmp, label + "_a"), os.path.join(tmp, label + "_b")
     cmd = command(scene, a, *args)
-    rc, log, too_fast = interrupted(cmd, os.path.join(a, scene + "_0000.hdf5"), delay)
+    # On a fast machine the signal may land after the run ended or in its last step (which then
+    # completes the run, exit 0: "received in the last step"): try again sooner, up to 3 times.
+    for attempt in range(4):
+        if attempt:
+            shutil.rmtree(a, ignore_errors=True)
+        rc, log, too_fast = interrupted(cmd, os.path.join(a, scene + "_0000.hdf5"), delay)
+        too_fast = too_fast or (rc == 0 and "received in the last step" in log)
+        if not too_fast:
+            break
+        delay /= 4
     if too_fast:
         check(False, f"{label}: the run ended before the signal (raise its size)")
         return None
