@@ -11,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "conservation_sums.hpp"
 #include "sphark/hydro.hpp"
 
 using namespace sphark;
@@ -219,19 +220,9 @@ TEST(Hydro, ConservesMomentumAndEnergyToRoundOff) {
       std::vector<double> f(p.y.size());
       ASSERT_EQ(hydro.Rhs(p.y.data(), f.data()), 0);
       const int bs = p.layout.bs;
-      double mom[3] = {0, 0, 0}, mom_scale = 0, dE = 0, dE_scale = 0;
-      for (PetscInt a = 0; a < (PetscInt)p.mass.size(); ++a) {
-        const double m = p.mass[a];
-        for (int k = 0; k < dim; ++k) {
-          const double acc = f[a * bs + p.layout.v + k];
-          mom[k] += m * acc;
-          mom_scale += std::fabs(m * acc);
-          dE += m * p.y[a * bs + p.layout.v + k] * acc;
-          dE_scale += std::fabs(m * p.y[a * bs + p.layout.v + k] * acc);
-        }
-        dE += m * f[a * bs + p.layout.e];
-        dE_scale += std::fabs(m * f[a * bs + p.layout.e]);
-      }
+      const testutil::ConservationSums c = testutil::SumRates(p.layout, p.mass, p.y.data(), f.data());
+      const double *mom = c.momentum;
+      const double mom_scale = c.momentum_scale, dE = c.energy, dE_scale = c.energy_scale;
       for (int k = 0; k < dim; ++k)
         EXPECT_LT(std::fabs(mom[k]), 1e-12 * mom_scale) << "dim " << dim << " axis " << k;
       EXPECT_LT(std::fabs(dE), 1e-10 * dE_scale) << "dim " << dim << " periodic " << periodic;

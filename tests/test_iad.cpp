@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "physics/schemes/iad/iad_iact.hpp"
+#include "conservation_sums.hpp"
 #include "sphark/hydro.hpp"
 #include "sphark/kernel.hpp"
 
@@ -172,19 +173,9 @@ TEST(Iad, ConservesMomentumAndEnergyToRoundOff) {
         std::vector<double> f(p.y.size());
         ASSERT_EQ(hydro.Rhs(p.y.data(), f.data()), 0);
         const int bs = p.layout.bs;
-        double mom[3] = {0, 0, 0}, mom_scale = 0, dE = 0, dE_scale = 0;
-        for (size_t a = 0; a < p.mass.size(); ++a) {
-          const double m = p.mass[a];
-          for (int k = 0; k < dim; ++k) {
-            const double acc = f[a * bs + p.layout.v + k];
-            mom[k] += m * acc;
-            mom_scale += std::fabs(m * acc);
-            dE += m * p.y[a * bs + p.layout.v + k] * acc;
-            dE_scale += std::fabs(m * p.y[a * bs + p.layout.v + k] * acc);
-          }
-          dE += m * f[a * bs + p.layout.e];
-          dE_scale += std::fabs(m * f[a * bs + p.layout.e]);
-        }
+        const testutil::ConservationSums c = testutil::SumRates(p.layout, p.mass, p.y.data(), f.data());
+        const double *mom = c.momentum;
+        const double mom_scale = c.momentum_scale, dE = c.energy, dE_scale = c.energy_scale;
         for (int k = 0; k < dim; ++k)
           EXPECT_LT(std::fabs(mom[k]), 1e-13 * mom_scale) << "dim " << dim << " axis " << k;
         EXPECT_LT(std::fabs(dE), 1e-13 * dE_scale) << "dim " << dim << " periodic " << periodic;
