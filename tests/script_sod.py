@@ -83,6 +83,11 @@ with tempfile.TemporaryDirectory() as tmp:
     check(good, f"-sph_av_switch cullen-dehnen: L1(rho) {r.get('l1_rho', float('nan')):.5f} < 0.0033, "
           f"{r.get('fevals')} F evaluations < 1.2 x the default's {base['fevals']}"
           + ("" if ok_run(r) else ": " + r["log"][-400:]))
+    with h5py.File(os.path.join(tmp, "sod1d_0001.hdf5"), "r") as f:
+        g = f["PartType0"]
+        a = g["ViscosityParameters"][:] if "ViscosityParameters" in g else np.array([])
+        check(len(a) == 900 and a.min() >= 0 and a.max() <= 2 and a.max() > 0.1 and "DiffusionParameters" not in g,
+              f"cullen-dehnen: the snapshot holds alpha as ViscosityParameters, in [0, 2] (max {a.max() if len(a) else float('nan'):.3f}), no DiffusionParameters")
 
     # 4c. The conductivity switch (alpha_u in Y): its measured L1 (0.00234, between the constant
     # alpha_u = 1's 0.00262 and no conductivity's 0.00231) with a margin, at the default's cost.
@@ -91,6 +96,12 @@ with tempfile.TemporaryDirectory() as tmp:
     check(good, f"-sph_ac_switch sphenix: L1(rho) {r.get('l1_rho', float('nan')):.5f} < 0.0026, "
           f"{r.get('fevals')} F evaluations < 1.2 x the default's {base['fevals']}"
           + ("" if ok_run(r) else ": " + r["log"][-400:]))
+    with h5py.File(os.path.join(tmp, "sod1d_0001.hdf5"), "r") as f:
+        g = f["PartType0"]
+        a = g["DiffusionParameters"][:] if "DiffusionParameters" in g else np.array([])
+        # measured max 0.073 at the contact at t = 0.2
+        check(len(a) == 900 and a.min() >= 0 and a.max() <= 1 and a.max() > 0.02 and "ViscosityParameters" not in g,
+              f"sphenix: the snapshot holds alpha_u as DiffusionParameters, in [0, 1] (max {a.max() if len(a) else float('nan'):.3f}), no ViscosityParameters")
 
     # 5. Snapshots: layout, XDMF sidecar, restart from the first snapshot reproduces the run.
     snap0 = os.path.join(tmp, "sod1d_0000.hdf5")
@@ -101,6 +112,8 @@ with tempfile.TemporaryDirectory() as tmp:
         names = ["Coordinates", "Velocities", "Masses", "ParticleIDs", "Density", "InternalEnergy",
                  "Pressure", "SmoothingLength"]
         check(all(k in g for k in names), "snapshot has " + ", ".join(names))
+        check(not any(k in g for k in ("ViscosityParameters", "DiffusionParameters")),
+              "a run without switches writes no switch coefficients")
         check(g["Velocities"].shape == (900, 3), "Velocities is N x 3")
         check(abs(f["Header"].attrs["Time"] - 0.2) < 1e-12, "snapshot Time is 0.2")
         check(f["Parameters"].attrs["ts_type"] in (b"arkode", "arkode"), "Parameters record the TS type")

@@ -68,11 +68,11 @@ typedef PetscErrorCode (*ProblemTermFn)(const Problem &problem, PetscReal t, con
                                         PetscScalar *f, void *ctx);
 
 // The state at Y as monitors see it: positions wrapped into the box, velocities (3 per
-// particle), specific internal energies (empty if isothermal), and the auxiliaries h, rho, P, c
-// of an evaluation at Y.
+// particle), specific internal energies (empty if isothermal), the switches' coefficients
+// (empty without the switch), and the auxiliaries h, rho, P, c of an evaluation at Y.
 struct ProblemStateView {
   ParticleSet parts;
-  std::vector<double> velocity, energy;
+  std::vector<double> velocity, energy, alpha, alpha_u;
   HydroAuxiliaries aux;
 };
 

@@ -31,6 +31,9 @@ struct HydroSnapshotView {
   const std::vector<double> *velocity;  // 3 per particle
   const HydroAuxiliaries *aux;       // h, rho, P, c
   const std::vector<double> *energy; // specific internal energy (empty if isothermal)
+  // The switches' coefficients in Y (null or empty without the switch): the viscosity alpha
+  // (-sph_av_switch cullen-dehnen) and the conductivity alpha_u (-sph_ac_switch sphenix).
+  const std::vector<double> *alpha = nullptr, *alpha_u = nullptr;
 };
 
 class Scene {

@@ -253,7 +253,8 @@ PetscErrorCode Report(RunContext &c, Vec Y, double t, PetscInt64 index, const Ru
   PetscCall(Position(c, t, index + 1, &pos));
   SnapshotParameters params = c.params;
   for (const auto &kv : RunPositionParameters(pos)) params.push_back(kv);
-  const HydroSnapshotView mine{t, &local.parts, &local.velocity, &local.aux, &local.energy};
+  const HydroSnapshotView mine{t, &local.parts, &local.velocity, &local.aux, &local.energy,
+                               &local.alpha, &local.alpha_u};
   PetscCall(HydroSnapshotWrite(PETSC_COMM_WORLD, name, mine, params, c.info, c.name));  // collective
   PetscCall(PetscPrintf(PETSC_COMM_WORLD, "           wrote %s\n", name.c_str()));
   PetscFunctionReturn(0);

@@ -23,6 +23,17 @@ PetscErrorCode HydroSnapshotWrite(MPI_Comm comm, const std::string &path,
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &has_energy, 1, MPI_INT, MPI_LOR, comm));
   if (has_energy)
     fields.push_back({"InternalEnergy", v.energy->data(), 1, "Specific internal energies of the particles", specific_energy});
+  // The switches' coefficients, under SWIFT SPHENIX's names, where the run evolves them.
+  const UnitExponents none{0, 0, 0};
+  auto optional = [&](const std::vector<double> *values, const char *name, const char *about) -> PetscErrorCode {
+    PetscFunctionBeginUser;
+    int has = values && !values->empty();
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &has, 1, MPI_INT, MPI_LOR, comm));
+    if (has) fields.push_back({name, values ? values->data() : nullptr, 1, about, none});
+    PetscFunctionReturn(0);
+  };
+  PetscCall(optional(v.alpha, "ViscosityParameters", "Viscosity coefficients alpha of the particles (-sph_av_switch cullen-dehnen)"));
+  PetscCall(optional(v.alpha_u, "DiffusionParameters", "Conductivity coefficients alpha_u of the particles (-sph_ac_switch sphenix)"));
   ParticleSet parts = *v.parts;
   parts.time = v.time;
   PetscCall(SnapshotWrite(comm, path, parts, fields, parameters, info));

@@ -262,6 +262,8 @@ PetscErrorCode Problem::ViewLocalState(Vec Y, ProblemStateView *v) {
   v->parts = c.init.parts;
   v->velocity.assign(3 * (size_t)n, 0.0);
   v->energy.assign(L.HasEnergy() ? n : 0, 0.0);
+  v->alpha.assign(L.HasAlpha() ? n : 0, 0.0);
+  v->alpha_u.assign(L.HasAlphaU() ? n : 0, 0.0);
   for (PetscInt a = 0; a < n && !ierr; ++a) {
     const PetscScalar *ya = &y[(size_t)a * L.bs];
     for (int k = 0; k < L.dim; ++k) {
@@ -269,6 +271,8 @@ PetscErrorCode Problem::ViewLocalState(Vec Y, ProblemStateView *v) {
       v->velocity[3 * (size_t)a + k] = ya[L.v + k];
     }
     if (L.HasEnergy()) v->energy[a] = ya[L.e];
+    if (L.HasAlpha()) v->alpha[a] = ya[L.alpha];
+    if (L.HasAlphaU()) v->alpha_u[a] = ya[L.alpha_u];
   }
   PetscCall(VecRestoreArrayRead(Y, &y));
   PetscCall(ierr);
