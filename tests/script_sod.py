@@ -76,32 +76,27 @@ with tempfile.TemporaryDirectory() as tmp:
         check(good, f"{' '.join(extra)}: runs to t = 0.2, L1(rho) {r.get('l1_rho', float('nan')):.4f} < {bound}"
               + ("" if ok_run(r) else ": " + r["log"][-400:]))
 
-    # 4b. The time-dependent viscosity switch (alpha in Y): its measured L1 (0.00302) with a margin,
-    # and its own absolute tolerance keeps the cost at the default's (706 F against 694).
-    r = run("-sph_av_switch", "cullen-dehnen", folder=tmp)
-    good = ok_run(r) and r["l1_rho"] < 0.0033 and r["fevals"] < 1.2 * base["fevals"]
-    check(good, f"-sph_av_switch cullen-dehnen: L1(rho) {r.get('l1_rho', float('nan')):.5f} < 0.0033, "
-          f"{r.get('fevals')} F evaluations < 1.2 x the default's {base['fevals']}"
-          + ("" if ok_run(r) else ": " + r["log"][-400:]))
-    with h5py.File(os.path.join(tmp, "sod1d_0001.hdf5"), "r") as f:
-        g = f["PartType0"]
-        a = g["ViscosityParameters"][:] if "ViscosityParameters" in g else np.array([])
-        check(len(a) == 900 and a.min() >= 0 and a.max() <= 2 and a.max() > 0.1 and "DiffusionParameters" not in g,
-              f"cullen-dehnen: the snapshot holds alpha as ViscosityParameters, in [0, 2] (max {a.max() if len(a) else float('nan'):.3f}), no DiffusionParameters")
+    # 4b, 4c. The switches (a coefficient per particle in Y): each run's measured L1 with a margin,
+    # at the default's cost (their own absolute tolerance), and the snapshot holding the
+    # coefficient under SWIFT's name, within its bounds, and not the other switch's.
+    def switch_run(option, l1_bound, field, other, upper, floor):
+        r = run(*option, folder=tmp)
+        good = ok_run(r) and r["l1_rho"] < l1_bound and r["fevals"] < 1.2 * base["fevals"]
+        check(good, f"{' '.join(option)}: L1(rho) {r.get('l1_rho', float('nan')):.5f} < {l1_bound}, "
+              f"{r.get('fevals')} F evaluations < 1.2 x the default's {base['fevals']}"
+              + ("" if ok_run(r) else ": " + r["log"][-400:]))
+        with h5py.File(os.path.join(tmp, "sod1d_0001.hdf5"), "r") as f:
+            g = f["PartType0"]
+            a = g[field][:] if field in g else np.array([])
+            check(len(a) == 900 and a.min() >= 0 and a.max() <= upper and a.max() > floor and other not in g,
+                  f"{' '.join(option)}: the snapshot holds its coefficient as {field}, in [0, {upper}] "
+                  f"(max {a.max() if len(a) else float('nan'):.3f}), no {other}")
 
-    # 4c. The conductivity switch (alpha_u in Y): its measured L1 (0.00234, between the constant
-    # alpha_u = 1's 0.00262 and no conductivity's 0.00231) with a margin, at the default's cost.
-    r = run("-sph_ac_switch", "sphenix", folder=tmp)
-    good = ok_run(r) and r["l1_rho"] < 0.0026 and r["fevals"] < 1.2 * base["fevals"]
-    check(good, f"-sph_ac_switch sphenix: L1(rho) {r.get('l1_rho', float('nan')):.5f} < 0.0026, "
-          f"{r.get('fevals')} F evaluations < 1.2 x the default's {base['fevals']}"
-          + ("" if ok_run(r) else ": " + r["log"][-400:]))
-    with h5py.File(os.path.join(tmp, "sod1d_0001.hdf5"), "r") as f:
-        g = f["PartType0"]
-        a = g["DiffusionParameters"][:] if "DiffusionParameters" in g else np.array([])
-        # measured max 0.073 at the contact at t = 0.2
-        check(len(a) == 900 and a.min() >= 0 and a.max() <= 1 and a.max() > 0.02 and "ViscosityParameters" not in g,
-              f"sphenix: the snapshot holds alpha_u as DiffusionParameters, in [0, 1] (max {a.max() if len(a) else float('nan'):.3f}), no ViscosityParameters")
+    # Viscosity: measured L1 0.00302, 706 F against 694; alpha up to 0.874 at t = 0.2.
+    switch_run(["-sph_av_switch", "cullen-dehnen"], 0.0033, "ViscosityParameters", "DiffusionParameters", 2, 0.1)
+    # Conductivity: measured L1 0.00234 (between the constant alpha_u = 1's 0.00262 and no
+    # conductivity's 0.00231); alpha_u up to 0.073 at the contact at t = 0.2.
+    switch_run(["-sph_ac_switch", "sphenix"], 0.0026, "DiffusionParameters", "ViscosityParameters", 1, 0.02)
 
     # 5. Snapshots: layout, XDMF sidecar, restart from the first snapshot reproduces the run.
     snap0 = os.path.join(tmp, "sod1d_0000.hdf5")

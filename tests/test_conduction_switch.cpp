@@ -20,35 +20,21 @@
 #include <vector>
 
 #include "conservation_sums.hpp"
+#include "periodic_lattice.hpp"
 #include "sphark/hydro.hpp"
 
 using namespace sphark;
 
 namespace {
 
-struct Lattice {
-  Box box;
-  StateLayout layout;
-  std::vector<double> mass, y;
-};
+using testutil::Lattice;
 
 // A periodic unit lattice of side^dim particles, at rest, e = 1.5, alpha_u = 0 (and alpha = 1
 // where the viscosity switch is in the layout).
 Lattice MakeLattice(int dim, PetscInt side, bool viscosity_switch = false) {
-  Lattice p;
-  p.box.dim = dim;
-  for (int k = 0; k < dim; ++k) p.box.periodic[k] = true;
-  p.layout = StateLayout::Make(dim, false, true, viscosity_switch, true);
-  PetscInt n = 1;
-  for (int k = 0; k < dim; ++k) n *= side;
-  p.mass.assign(n, 1.0 / n);
-  p.y.assign(n * p.layout.bs, 0);
-  for (PetscInt a = 0; a < n; ++a) {
-    PetscInt rest = a;
-    for (int k = 0; k < dim; ++k, rest /= side) p.y[a * p.layout.bs + k] = (rest % side + 0.5) / side;
-    p.y[a * p.layout.bs + p.layout.e] = 1.5;
-    if (viscosity_switch) p.y[a * p.layout.bs + p.layout.alpha] = 1;
-  }
+  Lattice p = testutil::PeriodicLattice(StateLayout::Make(dim, false, true, viscosity_switch, true), side);
+  if (viscosity_switch)
+    for (size_t a = 0; a < p.mass.size(); ++a) p.y[a * p.layout.bs + p.layout.alpha] = 1;
   return p;
 }
 

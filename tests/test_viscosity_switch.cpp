@@ -14,34 +14,19 @@
 #include <vector>
 
 #include "conservation_sums.hpp"
+#include "periodic_lattice.hpp"
 #include "sphark/hydro.hpp"
 
 using namespace sphark;
 
 namespace {
 
-struct Lattice {
-  Box box;
-  StateLayout layout;
-  std::vector<double> mass, y;
-};
+using testutil::Lattice;
 
 // A periodic unit lattice of side^dim particles, at rest, e = 1.5, alpha = 1.
 Lattice MakeLattice(int dim, PetscInt side) {
-  Lattice p;
-  p.box.dim = dim;
-  for (int k = 0; k < dim; ++k) p.box.periodic[k] = true;
-  p.layout = StateLayout::Make(dim, false, true, true);
-  PetscInt n = 1;
-  for (int k = 0; k < dim; ++k) n *= side;
-  p.mass.assign(n, 1.0 / n);
-  p.y.assign(n * p.layout.bs, 0);
-  for (PetscInt a = 0; a < n; ++a) {
-    PetscInt rest = a;
-    for (int k = 0; k < dim; ++k, rest /= side) p.y[a * p.layout.bs + k] = (rest % side + 0.5) / side;
-    p.y[a * p.layout.bs + p.layout.e] = 1.5;
-    p.y[a * p.layout.bs + p.layout.alpha] = 1;
-  }
+  Lattice p = testutil::PeriodicLattice(StateLayout::Make(dim, false, true, true), side);
+  for (size_t a = 0; a < p.mass.size(); ++a) p.y[a * p.layout.bs + p.layout.alpha] = 1;
   return p;
 }
 
