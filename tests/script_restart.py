@@ -94,13 +94,16 @@ def kill_and_resume(tmp, label, scene, args, bound, delay=0.3):
     """Interrupts a run, resumes it, compares every snapshot with the uninterrupted run."""
     a, b = os.path.join(tmp, label + "_a"), os.path.join(tmp, label + "_b")
     cmd = command(scene, a, *args)
-    # On a fast machine the signal may land after the run ended or in its last step (which then
-    # completes the run, exit 0: "received in the last step"): try again sooner, up to 3 times.
+    # On a fast machine the signal may land after the run ended, in its last step (which then
+    # completes the run, exit 0: "received in the last step"), or after the run has restored the
+    # default handlers on its way out (killed by SIGTERM after its "Done:" line, every file
+    # written): try again sooner, up to 3 times.
     for attempt in range(4):
         if attempt:
             shutil.rmtree(a, ignore_errors=True)
         rc, log, too_fast = interrupted(cmd, os.path.join(a, scene + "_0000.hdf5"), delay)
-        too_fast = too_fast or (rc == 0 and "received in the last step" in log)
+        too_fast = (too_fast or (rc == 0 and "received in the last step" in log)
+                    or (rc == -signal.SIGTERM and "Done:" in log))
         if not too_fast:
             break
         delay /= 4
