@@ -254,12 +254,12 @@ TEST_P(NeighbourCase, SymmetricWithinMatchesBruteForceInEveryKernel) {
   EXPECT_GT(want_index.size(), (size_t)kN * 10);  // not vacuous
   for (KdTree::PairKernel k : {KdTree::PairKernel::kBest, KdTree::PairKernel::kSse2, KdTree::PairKernel::kScalar}) {
     KdTree::UsePairKernel(k);
-    std::vector<PetscInt> offset, index;
+    sphark::UninitVector<PetscInt> offset, index;
     const PetscErrorCode ierr = tree_.SymmetricWithin(radius.data(), &offset, &index);
     KdTree::UsePairKernel(KdTree::PairKernel::kBest);
     ASSERT_EQ(ierr, 0);
-    EXPECT_EQ(offset, want_offset) << "kernel " << (int)k;
-    EXPECT_EQ(index, want_index) << "kernel " << (int)k;
+    EXPECT_EQ(std::vector<PetscInt>(offset.begin(), offset.end()), want_offset) << "kernel " << (int)k;
+    EXPECT_EQ(std::vector<PetscInt>(index.begin(), index.end()), want_index) << "kernel " << (int)k;
   }
 }
 

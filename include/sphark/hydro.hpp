@@ -314,9 +314,9 @@ class Hydro {
   // The list distances of the last full density pass, entry by entry of the Verlet lists: the
   // passes after it read them instead of computing them again (list_r_valid_ while the
   // positions and lists are the pass's). store_list_r_: the h solve writes them there.
-  std::vector<double> list_r_;
+  UninitVector<double> list_r_;           // (written before read: no zero fill)
   bool list_r_valid_ = false, store_list_r_ = false;
-  struct ThreadWork {
+  struct alignas(64) ThreadWork {  // one cache line apart: threads write their own only
     std::vector<PetscInt> cand;             // candidates of one particle from the tree
     std::vector<double> cand_r;             // their distances
     std::vector<double> list_r;             // distances to the particles of one Verlet list

@@ -22,6 +22,8 @@
 #include <utility>
 #include <vector>
 
+#include "sphark/uninit_vector.hpp"
+
 namespace sphark {
 
 // The simulation box. On a periodic axis, coordinates are taken modulo len (the tree wraps its
@@ -124,8 +126,8 @@ class KdTree {
   // once; its points then test those leaves' boxes and points 4 at a time with AVX2 where the
   // CPU has it, else 2 (SSE2), with the same results (src/neighbours/pair_leaf.inc). Errors if a
   // radius is not positive and finite.
-  PetscErrorCode SymmetricWithin(const double *radius, std::vector<PetscInt> *offset,
-                                 std::vector<PetscInt> *index) const;
+  PetscErrorCode SymmetricWithin(const double *radius, UninitVector<PetscInt> *offset,
+                                 UninitVector<PetscInt> *index) const;
   // Which version of SymmetricWithin's leaf kernel runs, for every tree of the process: kBest
   // (the default: AVX2 where the CPU has it, else SSE2), kSse2 or kScalar (where the build has
   // them; else the best). For the tests, which check that all give the same lists.
@@ -200,8 +202,8 @@ class KdTree {
   template <int D>
   PetscErrorCode WithinAllT(const double *radius, NeighbourList *list) const;
   template <int D>
-  PetscErrorCode SymmetricWithinT(const double *radius, std::vector<PetscInt> *offset,
-                                  std::vector<PetscInt> *index) const;
+  PetscErrorCode SymmetricWithinT(const double *radius, UninitVector<PetscInt> *offset,
+                                  UninitVector<PetscInt> *index) const;
   // Squared minimum-image gap between the bounding boxes of two nodes (0 if they overlap): a
   // lower bound of the squared distance between any of their points, up to rounding (callers
   // add a margin).
@@ -256,7 +258,7 @@ class KdTree {
     std::vector<double> r2t, node_r2;
     std::vector<PetscInt> leaves, start, count;
     std::vector<int> owner;
-    std::vector<std::vector<PetscInt>> buffers;  // per thread
+    std::vector<UninitVector<PetscInt>> buffers;  // per thread
   };
   mutable PairScratch pair_scratch_;
 };

@@ -78,7 +78,7 @@ class VerletList {
   std::vector<double> x0_;       // build positions, 3 per particle
   std::vector<double> raw0_;     // the same unwrapped
   std::vector<double> radius_;   // R_a
-  std::vector<PetscInt> offset_, index_;  // the lists, CSR, in tree order
+  UninitVector<PetscInt> offset_, index_;  // the lists, CSR, in tree order
 };
 
 }  // namespace sphark

@@ -116,8 +116,8 @@ double KdTree::BoxGap2T(const Node &a, const Node &b) const {
 }
 
 template <int D>
-PetscErrorCode KdTree::SymmetricWithinT(const double *radius, std::vector<PetscInt> *offset,
-                                        std::vector<PetscInt> *index) const {
+PetscErrorCode KdTree::SymmetricWithinT(const double *radius, UninitVector<PetscInt> *offset,
+                                        UninitVector<PetscInt> *index) const {
   PetscFunctionBeginUser;
   const PetscInt n = n_;
   // Squared radii in tree order (padded: leaves are read in whole lane groups), and the
@@ -152,7 +152,7 @@ PetscErrorCode KdTree::SymmetricWithinT(const double *radius, std::vector<PetscI
 
   // Lists into per-thread buffers; where each particle's list starts, and its length.
   const int nthreads = n >= kPairsParallelMin ? omp_get_max_threads() : 1;
-  std::vector<std::vector<PetscInt>> &buffers = w.buffers;
+  std::vector<UninitVector<PetscInt>> &buffers = w.buffers;
   if ((int)buffers.size() < nthreads) buffers.resize(nthreads);
   // Their sizes are only capacities: the lengths written are counted in the loop below.
   std::vector<int> &owner = w.owner;
@@ -168,7 +168,7 @@ PetscErrorCode KdTree::SymmetricWithinT(const double *radius, std::vector<PetscI
   const double slack = 1e-12 * scale * scale;
 #pragma omp parallel num_threads(nthreads)
   {
-    std::vector<PetscInt> &buf = buffers[omp_get_thread_num()];
+    UninitVector<PetscInt> &buf = buffers[omp_get_thread_num()];
     std::vector<PetscInt> near;  // the leaves within reach of this leaf's box
     // The near leaves by axis for the kernel (padded by a lane group), and its scratch.
     constexpr size_t kPad = 4;
@@ -266,7 +266,7 @@ PetscErrorCode KdTree::SymmetricWithinT(const double *radius, std::vector<PetscI
   // of one block of indices and writes each list(i) from where the entries of list(i) below its
   // block end: those are counted first.
   const PetscInt block = (n + nthreads - 1) / nthreads;
-  std::vector<PetscInt> cursor((size_t)nthreads * n), end((size_t)nthreads * n);  // nthreads x n
+  UninitVector<PetscInt> cursor((size_t)nthreads * n), end((size_t)nthreads * n);  // nthreads x n
 #pragma omp parallel num_threads(nthreads)
   {
 #pragma omp for schedule(static)
@@ -301,8 +301,8 @@ PetscErrorCode KdTree::SymmetricWithinT(const double *radius, std::vector<PetscI
 
 void KdTree::UsePairKernel(PairKernel kernel) { pair_kernel.store((int)kernel, std::memory_order_relaxed); }
 
-PetscErrorCode KdTree::SymmetricWithin(const double *radius, std::vector<PetscInt> *offset,
-                                       std::vector<PetscInt> *index) const {
+PetscErrorCode KdTree::SymmetricWithin(const double *radius, UninitVector<PetscInt> *offset,
+                                       UninitVector<PetscInt> *index) const {
   PetscFunctionBeginUser;
   PetscCheck(n_ > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "Build the tree before searching it");
   switch (dim_) {

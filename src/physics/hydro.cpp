@@ -37,6 +37,8 @@ namespace sphark {
 constexpr PetscInt kMinParallel = 4096;
 // Particles per unit of work in the density pass (see DensityPass).
 constexpr PetscInt kChunk = 32;
+// Chunks a thread takes at a time in the density pass (see DensityPass).
+constexpr PetscInt kChunksPerGrab = 8;
 // List radius (1 + skin) h with skin at least this (also with -sph_neighbour_skin 0, which
 // rebuilds at every call).
 constexpr double kMinSkin = 0.15;
@@ -301,7 +303,10 @@ PetscErrorCode Hydro::DensityPass(const double *y) {
       const int t = omp_get_thread_num();
       ThreadWork &w = work_[t];
       const PetscInt nchunks = (n_ + kChunk - 1) / kChunk;
-#pragma omp for schedule(dynamic, 1)
+      // Runs of kChunksPerGrab chunks per thread: neighbours along the curve share cache lines
+      // of h, rho, Omega and the list distances, which a thread should not write while another
+      // writes the same line (single chunks dealt alternately did: 10-15% more CPU on 2 threads).
+#pragma omp for schedule(dynamic, kChunksPerGrab)
       for (PetscInt chunk = 0; chunk < nchunks; ++chunk) {
         double h_prev = 0;
         for (PetscInt i = chunk * kChunk; i < std::min(n_, (chunk + 1) * kChunk); ++i) {
