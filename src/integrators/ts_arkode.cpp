@@ -59,6 +59,7 @@
 #include <new>
 #include <vector>
 
+#include "integrators/nvector_threads.hpp"
 
 namespace sphark::internal {
 namespace {
@@ -494,6 +495,8 @@ PetscErrorCode TSSetUp_ARKode(TS ts) {
   ark->w = N_VMake_Petsc(ts->vec_sol, ark->sunctx);
   PetscCheck(ark->y && ark->w, PetscObjectComm((PetscObject)ts), PETSC_ERR_LIB,
              "N_VMake_Petsc failed");
+  PetscCall(UseThreadedVectorOps(ark->y));  // threaded; clones inherit them
+  PetscCall(UseThreadedVectorOps(ark->w));
   ark->erk_via_arkstep = (!ark->imex && ErkStepReusesStaleStage(ChosenTable(ark))) ? PETSC_TRUE : PETSC_FALSE;
   ark->calls = (ark->imex || ark->erk_via_arkstep) ? &kArkCalls : &kErkCalls;
   if (ark->erk_via_arkstep) {

@@ -16,6 +16,7 @@
 
 #include <new>
 
+#include "integrators/nvector_threads.hpp"
 #include "integrators/sundials_common.hpp"
 
 namespace sphark::internal {
@@ -190,6 +191,8 @@ PetscErrorCode TSSetUp_CVode(TS ts) {
   cv->w = N_VMake_Petsc(ts->vec_sol, cv->sunctx);
   PetscCheck(cv->y && cv->w, PetscObjectComm((PetscObject)ts), PETSC_ERR_LIB,
              "N_VMake_Petsc failed");
+  PetscCall(UseThreadedVectorOps(cv->y));  // threaded; clones inherit them
+  PetscCall(UseThreadedVectorOps(cv->w));
   cv->mem = CVodeCreate(CV_ADAMS, cv->sunctx);
   PetscCheck(cv->mem, PetscObjectComm((PetscObject)ts), PETSC_ERR_LIB, "CVodeCreate failed");
   SPHARK_SUNCHECK(
