@@ -32,7 +32,13 @@ particles and their neighbours) per update, list entries visited per update, lis
 --callgrind runs each method under valgrind --tool=callgrind on one thread and prints its
 instruction count, a figure that does not depend on the load (about 40 times slower).
 
-Usage: bench/multirate.py [--all | --case NAME] [--methods SUB[,SUB...]] [--threads N] [--callgrind]
+--rule measures the -ts_type auto rule (docs/multirate.md, "Defaults"): for each case its
+spread of stable steps at the start (max/min of h/v_sig, and the work ratio), then the options
+file as shipped, its single-rate integrator and kdkbins at CFL 0.3 and 0.2, with the scene's
+errors against the exact solution. Cases sod3d, sound3d, kh2d (the options files as shipped)
+are for this.
+
+Usage: bench/multirate.py [--all | --case NAME] [--rule] [--methods SUB[,SUB...]] [--threads N] [--callgrind]
                           [EXE] [OUTDIR]
 (from the repository root; --methods runs only the methods whose name contains one of the
 comma-separated SUBs)
@@ -78,7 +84,8 @@ if "--methods" in args:
     methods_like = args[i + 1]
     del args[i:i + 2]
 callgrind = "--callgrind" in args
-args = [a for a in args if a not in ("--all", "--callgrind")]
+rule_mode = "--rule" in args
+args = [a for a in args if a not in ("--all", "--callgrind", "--rule")]
 exe = args[0] if args else "build/sphark"
 out = args[1] if len(args) > 1 else "out/multirate"
 root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -89,6 +96,10 @@ CASES = {
     "sedov48": ("sedov3d.opts", ["-scene_n", "48", "-sph_gamma", "1.4"], 48 ** 3),
     "noh3d": ("noh3d.opts", [], None),
     "blob3d": ("blob3d.opts", ["-scene_n", "20", "-scene_r", "0.15", "-scene_length", "2"], None),
+    # The scenes of the -ts_type auto rule's evidence (docs/multirate.md, "Defaults"), as shipped.
+    "sod3d": ("sod3d.opts", [], None),
+    "sound3d": ("soundwave3d.opts", [], None),
+    "kh2d": ("kh2d.opts", [], None),
 }
 # Every method at the settings its figures in docs/multirate.md were taken with (the issue's
 # "shipped options": arkode at rtol = atol = 1e-6, CFL 0.3), not the scene file's own integrator
@@ -116,6 +127,33 @@ CASE_METHODS = {"blob3d": {"arkode (options file)": ["-ts_type", "arkode"],
                            "mri 3 classes, ratio 3": METHODS["mri 3 classes, ratio 3"],
                            "kdkbins (time bins)": METHODS["kdkbins (time bins)"],
                            "kdkbins -sph_cfl 0.1": METHODS["kdkbins -sph_cfl 0.1"]}}
+# The evidence of the -ts_type auto rule: each scene's options file as shipped (its -ts_type,
+# auto where the file says so), its single-rate integrator, and kdkbins at CFL 0.3 and 0.2.
+RULE_METHODS = {"options file (as shipped)": [],
+                "single rate (-ts_auto_single)": ["-ts_type", "SINGLE"],
+                "kdkbins (time bins)": METHODS["kdkbins (time bins)"],
+                "kdkbins -sph_cfl 0.2": ["-ts_type", "kdkbins", "-sph_cfl", "0.2"]}
+for case in ("sod3d", "sound3d", "kh2d", "noh3d", "blob3d", "sedov32"):
+    CASE_METHODS.setdefault("rule " + case, RULE_METHODS)
+
+
+def single_type(opts):
+    """The single-rate type an options file names: -ts_auto_single with -ts_type auto, else -ts_type."""
+    words = open(os.path.join(root, "options", opts)).read().split()
+    for key in ("-ts_auto_single", "-ts_type"):
+        if key in words and words[words.index(key) + 1] != "auto":
+            return words[words.index(key) + 1]
+    return "arkode"
+
+
+def spread(opts, extra):
+    """The line -ts_type auto prints at the start (no steps: -ts_max_time 0)."""
+    with tempfile.TemporaryDirectory() as folder:
+        p = subprocess.run([exe, "run", "-options_file", os.path.join(root, "options", opts), *extra, "-ts_type",
+                            "auto", "-ts_max_time", "0", "-snapshot_dir", folder, "-sph_progress", "0"],
+                           capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS=threads))
+    m = re.search(r"span a factor (\S+) \(work ratio (\S+)\)", p.stdout)
+    return (float(m.group(1)), float(m.group(2))) if m else (float("nan"), float("nan"))
 
 
 def run(opts, extra, method):
@@ -149,6 +187,10 @@ def run(opts, extra, method):
     row["L1_rho_inside"] = float(l1[-1]) if l1 else float("nan")
     l1a = re.findall(r"L1\(rho,all\) (\S+)", o)
     row["L1_rho_all"] = float(l1a[-1]) if l1a else float("nan")
+    err = re.findall(r"errors against the exact solution:\s+(.*)", o)
+    row["errors"] = " ".join(err[-1].split()) if err else ""
+    ch = re.search(r"Integrator: (\S+) at CFL (\S+), chosen by -ts_type auto", o)
+    row["chosen"] = f"{ch.group(1)} at CFL {ch.group(2)}" if ch else ""
     for key in ("cloud_frac", "dp_rel"):
         found = re.findall(key + r" (\S+)", o)
         row[key] = float(found[-1]) if found else float("nan")
@@ -172,9 +214,13 @@ rows = []
 for name, (opts, extra, npart) in CASES.items():
     if (only and name != only) or (not only and not run_all and name != "sedov32"):
         continue
-    for method, margs in CASE_METHODS.get(name, METHODS).items():
+    if rule_mode:
+        sp, wr = spread(opts, extra)
+        print(f"{name:8s} stable steps at the start: max/min {sp:.3g}, work ratio {wr:.3g}", flush=True)
+    for method, margs in CASE_METHODS.get(("rule " if rule_mode else "") + name, METHODS).items():
         if methods_like and not any(m in method for m in methods_like.split(",")):
             continue
+        margs = [single_type(opts) if a == "SINGLE" else a for a in margs]
         row, n = run(opts, extra, margs)
         npart = npart or n
         if "updates" not in row and npart:
@@ -186,6 +232,8 @@ for name, (opts, extra, npart) in CASES.items():
               f"  dE/E {row['dE_E']:+.2e}"
               + (f"  redone {row['redone']}  mean fast {row['mean_fast']:.0f}" if "redone" in row else "")
               + (f"  cloud_frac {row['cloud_frac']:.4f}  dp_rel {row['dp_rel']:.1e}" if name.startswith("blob") else "")
+              + (f"  errors: {row['errors']}" if row["errors"] and rule_mode else "")
+              + (f"  chosen: {row['chosen']}" if row["chosen"] else "")
               + (f"  steps per level {row['levels']}" if row["levels"] else "")
               + (f"  h solves/update {row['solves_per_update']:.2f}  list entries/update {row['entries_per_update']:.0f}"
                  f"  list builds {row['list_builds']}" if "list_builds" in row else "")
@@ -198,14 +246,14 @@ for k, v in SWIFT_SEDOV32.items():
     print(f"  {k:22s} wall {v['wall_s'][0]}-{v['wall_s'][1]} s  updates {v['updates'] / 1e6:.2f} M"
           f"  L1(rho, all) {v['L1_rho_all']}  dE/E {v['dE_E']:+.1e}")
 for r in rows:
-    if r["case"] == "sedov32" and r["method"].startswith(("mri", "kdkbins")):
+    if r["case"] == "sedov32" and (r["method"].startswith(("mri", "kdkbins")) or r.get("chosen", "").startswith("kdkbins")):
         print(f"\n{r['method']} on sedov32 against the targets: updates {r['updates'] / 0.55e6:.2f} x SWIFT's"
               f" (target <= 1.5), wall {r['wall_s']:.2f} s, whole process {r['process_s']:.2f} s{' under valgrind' if callgrind else ''} (target <= 2.1), L1(rho, all) {r['L1_rho_all']:.4f}"
               f" (target <= 0.165), |dE/E| {abs(r['dE_E']):.1e} (target <= 1e-3)")
 with open(os.path.join(out, "multirate.csv"), "w", newline="") as f:
     keys = ["case", "method", "wall_s", "process_s", "updates", "steps", "rejected", "F", "slow_steps", "redone",
             "fast_steps", "mean_fast", "levels", "L1_rho_inside", "L1_rho_all", "cloud_frac", "dp_rel", "dE_E",
-            "solves_per_update", "entries_per_update", "list_builds", "instructions", "load"]
+            "errors", "chosen", "solves_per_update", "entries_per_update", "list_builds", "instructions", "load"]
     w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
     w.writeheader()
     for r in rows:

@@ -10,8 +10,8 @@ by 2.0e-3. With it: 6.9e-4. To t = 0.05: 7.1e-4 against 9.5e-4.
 
 SPHENIX's two switches (-sph_av_switch cullen-dehnen: the neighbours' accelerations from their
 last kick; -sph_ac_switch sphenix) at -sph_cfl 0.17 to t = 0.05: L1(rho, all) 0.1247 against
-0.1568 without them, and within 0.6% of the single-rate run with them (the options file's cvode,
-0.12395); |dE/E| 2.6e-4.
+0.1568 without them, and within 0.6% of the single-rate run with them (the options file's
+single-rate cvode, 0.12395); |dE/E| 2.6e-4.
 
 Usage: script_kdkbins.py SPHARK_EXE SOURCE_DIR   (about 20 s on two threads)
 """
@@ -26,7 +26,8 @@ EXE, SRC = sys.argv[1], sys.argv[2]
 checks = Checks()
 check = checks.check
 run = SceneRunner(EXE, SRC)
-BASE = ("-scene_n", "16", "-sph_gamma", "1.4", "-ts_type", "kdkbins", "-sph_cfl", "0.1")
+# The options file ships the conductivity switch (and -ts_type auto): these runs set their own.
+BASE = ("-scene_n", "16", "-sph_gamma", "1.4", "-sph_ac_switch", "none", "-ts_type", "kdkbins", "-sph_cfl", "0.1")
 
 with tempfile.TemporaryDirectory() as tmp:
     de = {}
@@ -50,7 +51,7 @@ with tempfile.TemporaryDirectory() as tmp:
     SWITCHES = ("-sph_av_switch", "cullen-dehnen", "-sph_ac_switch", "sphenix")
     l1 = {}
     for name, args in (("kdkbins", BASE[:-1] + ("0.17",)), ("kdkbins switches", BASE[:-1] + ("0.17",) + SWITCHES),
-                       ("single rate switches", ("-scene_n", "16", "-sph_gamma", "1.4") + SWITCHES)):
+                       ("single rate switches", ("-scene_n", "16", "-sph_gamma", "1.4", "-ts_type", "cvode") + SWITCHES)):
         r = run("sedov3d", *args, folder=os.path.join(tmp, name.replace(" ", "_")))
         ok = check(r["rc"] == 0, f"sedov3d 16^3 {name} runs" + why(r))
         m = re.findall(r"L1\(rho,all\) (\S+)", r["log"]) if ok else []

@@ -108,6 +108,8 @@ class Hydro {
 
   const StateLayout &layout() const { return layout_; }
   const HydroOptions &options() const { return opts_; }
+  // A new -sph_cfl after Setup (-ts_type auto's multirate choice); nothing else changes.
+  void SetCfl(double cfl) { opts_.cfl = cfl; }
   const Kernel &kernel() const { return kernel_; }
   double eta() const { return eta_; }
   PetscInt size() const { return n_; }

@@ -115,6 +115,9 @@ struct Problem::Impl {
   PetscErrorCode SetSplits();
   PetscErrorCode SetFieldTolerances();
   PetscErrorCode CompleteForType(TS ts);
+  // -ts_type auto (problem_auto.cpp): the type from the stable steps at the state of the last
+  // CFL evaluation, written back as -ts_type; *dt0 follows a changed CFL.
+  PetscErrorCode ChooseTSType(TS ts, double *dt0);
   // More than one rank: keeps this rank's particles (DecomposeByOrb) and sets up dist.
   PetscErrorCode Distribute();
 };

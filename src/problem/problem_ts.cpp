@@ -471,6 +471,7 @@ PetscErrorCode Problem::SetUpTS(TS ts, Vec Y) {
     PetscCall(VecRestoreArrayRead(Y, &y));
     PetscCall(ierr);
   }
+  PetscCall(c.ChooseTSType(ts, &dt0));  // -ts_type auto: from the stable steps just evaluated
   PetscCall(TSSetTimeStep(ts, dt0));
   PetscCall(c.SetSplits());
   PetscCall(SetStepLimit(ts, CflLimit, &c));
