@@ -16,14 +16,20 @@
 //   * The ghost pattern holds every pair that can interact (brute force over all pairs).
 //   * IMEX runs with the implicit physics (conduction; viscosity with heating) agree with one
 //     rank's as the explicit runs do.
-//   * What does not run in parallel yet (the Cullen-Dehnen switch) is refused with a message.
+//   * SPHENIX's switches (the viscosity alpha of Cullen & Dehnen's form, the conductivity
+//     alpha_u) in F and in whole runs agree with one rank's as the rest of F does.
+//   * What does not run in parallel yet (-ts_type kdkbins, -sph_scheme iad) is refused with a
+//     message.
 #include <gtest/gtest.h>
 #include <petscts.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sphark/distributed_hydro.hpp"
@@ -92,14 +98,44 @@ Particles RandomParticles(int dim, int n, bool clustered, unsigned seed) {
   return p;
 }
 
+// The same particles with SPHENIX's two switches in the state: the viscosity alpha and the
+// conductivity alpha_u of each particle at random in [0.1, 1.6) and [0, 0.5).
+Particles WithSwitches(const Particles &p, unsigned seed) {
+  Particles q = p;
+  q.layout = sphark::StateLayout::Make(p.layout.dim, false, true, true, true);
+  const size_t n = p.mass.size();
+  const int bs = q.layout.bs;
+  q.y.assign(n * bs, 0.0);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (size_t a = 0; a < n; ++a) {
+    std::copy(&p.y[a * p.layout.bs], &p.y[(a + 1) * p.layout.bs], &q.y[a * bs]);
+    q.y[a * bs + q.layout.alpha] = 0.1 + 1.5 * u(rng);
+    q.y[a * bs + q.layout.alpha_u] = 0.5 * u(rng);
+  }
+  return q;
+}
+
+// Column c of the rows of f (bs values each).
+std::vector<double> Column(const std::vector<double> &f, int bs, int c) {
+  std::vector<double> out(f.size() / bs);
+  for (size_t i = 0; i < out.size(); ++i) out[i] = f[i * bs + c];
+  return out;
+}
+
 // F of every particle on one rank and on the ranks of comm with owner[a] the rank of particle
 // a; returns the largest relative difference (and whether it is bit for bit) on every rank.
+// With the switches in the layout (WithSwitches): -sph_av_switch cullen-dehnen and
+// -sph_ac_switch sphenix, and their rates d alpha/dt, d alpha_u/dt compared column by column
+// (relative to each column's largest value) besides the whole of F.
 void CompareRhs(const Particles &p, const std::vector<int> &owner, MPI_Comm comm, const char *what) {
   int rank, size;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &size);
   sphark::HydroOptions ho;
   ho.av_switch = sphark::ViscositySwitch::kBalsara;
+  if (p.layout.HasAlpha()) ho.av_switch = sphark::ViscositySwitch::kCullenDehnen;
+  if (p.layout.HasAlphaU()) ho.ac_switch = sphark::ConductionSwitch::kSphenix;
   const int bs = p.layout.bs;
   const PetscInt n = (PetscInt)p.mass.size();
   // One rank: all particles.
@@ -125,18 +161,35 @@ void CompareRhs(const Particles &p, const std::vector<int> &owner, MPI_Comm comm
     ASSERT_EQ(dist.Rhs(y.data(), f.data()), 0);
     std::vector<double> ref;
     for (size_t i = 0; i < gid.size(); ++i) ref.insert(ref.end(), &f1[gid[i] * bs], &f1[(gid[i] + 1) * bs]);
-    bool same;
-    const double local_diff = RelDiff(ref, f, &same);
-    double diff;
-    int all_same, s = same ? 1 : 0;
-    MPI_Allreduce(&local_diff, &diff, 1, MPI_DOUBLE, MPI_MAX, comm);
-    MPI_Allreduce(&s, &all_same, 1, MPI_INT, MPI_MIN, comm);
+    // The whole of F, then the switches' columns on their own scales (the largest over all
+    // ranks: a rank's own rows may hold none of the large rates).
+    std::vector<std::pair<std::vector<double>, std::vector<double>>> parts{{ref, f}};
+    if (p.layout.HasAlpha()) parts.push_back({Column(ref, bs, p.layout.alpha), Column(f, bs, p.layout.alpha)});
+    if (p.layout.HasAlphaU()) parts.push_back({Column(ref, bs, p.layout.alpha_u), Column(f, bs, p.layout.alpha_u)});
+    double diff[3] = {0, 0, 0};
+    int all_same = 1;
+    for (size_t k = 0; k < parts.size(); ++k) {
+      double num = 0, den = 0;
+      for (size_t i = 0; i < parts[k].first.size(); ++i) {
+        num = std::max(num, std::fabs(parts[k].first[i] - parts[k].second[i]));
+        den = std::max(den, std::fabs(parts[k].first[i]));
+        if (parts[k].first[i] != parts[k].second[i]) all_same = 0;
+      }
+      double in[2] = {num, den}, out[2];
+      MPI_Allreduce(in, out, 2, MPI_DOUBLE, MPI_MAX, comm);
+      diff[k] = out[1] > 0 ? out[0] / out[1] : out[0];
+    }
+    MPI_Allreduce(MPI_IN_PLACE, &all_same, 1, MPI_INT, MPI_MIN, comm);
     // The h solve stops at a relative change below -sph_h_tol = 1e-13 from guesses that
     // depend on the local set: h agrees to that, F to a small multiple of it.
-    EXPECT_LE(diff, 20 * ho.h_tol) << what << " on " << size << " ranks, call " << call;
+    EXPECT_LE(diff[0], 20 * ho.h_tol) << what << " on " << size << " ranks, call " << call;
+    EXPECT_LE(diff[1], 20 * ho.h_tol) << what << " d alpha/dt on " << size << " ranks, call " << call;
+    EXPECT_LE(diff[2], 20 * ho.h_tol) << what << " d alpha_u/dt on " << size << " ranks, call " << call;
+    char rates[64] = "";
+    if (parts.size() > 1) std::snprintf(rates, sizeof rates, ", d alpha/dt %.2e, d alpha_u/dt %.2e", diff[1], diff[2]);
     if (rank == 0 && call == 0)
-      std::printf("  F %-34s %d ranks: max rel. difference %.2e%s (%lld ghosts on rank 0)\n", what, size,
-                  diff, all_same ? " (bit for bit)" : "", (long long)dist.ghosts());
+      std::printf("  F %-34s %d ranks: max rel. difference %.2e%s%s (%lld ghosts on rank 0)\n", what, size,
+                  diff[0], rates, all_same ? " (bit for bit)" : "", (long long)dist.ghosts());
   }
   // The CFL limit is the one-rank one (an MPI minimum: exact given the same h and v_sig).
   double dt1, dt;
@@ -173,6 +226,7 @@ TEST(Parallel, RhsEqualsOneRank) {
           // Slabs in x: the periodic wrap joins the first and the last rank.
           for (int a = 0; a < n; ++a) owner[a] = std::min(k - 1, (int)(p.y[(size_t)a * p.layout.bs] * k));
           CompareRhs(p, owner, comm, (tag + ", slabs across the wrap").c_str());
+          CompareRhs(WithSwitches(p, 29 + dim), owner, comm, (tag + ", slabs, switches").c_str());
         }
       MPI_Comm_free(&comm);
     }
@@ -244,7 +298,7 @@ TEST(Parallel, GhostPatternHoldsEveryPair) {
 // --- Whole runs ------------------------------------------------------------------------------
 
 struct Final {
-  std::vector<double> x, v, e;
+  std::vector<double> x, v, e, alpha, alpha_u;  // alpha, alpha_u: the switches' (or empty)
   double speed = 0;  // the largest signal speed |v| + c
   PetscInt steps = 0;
 };
@@ -278,6 +332,8 @@ void Run(MPI_Comm comm, const std::string &scene, const std::string &extra, Fina
   out->x = view.parts.x;
   out->v = view.velocity;
   out->e = view.energy;
+  out->alpha = view.alpha;
+  out->alpha_u = view.alpha_u;
   for (size_t a = 0; a < view.aux.sound_speed.size(); ++a) {
     const double *v = &view.velocity[3 * a];
     out->speed = std::max(out->speed, std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) + view.aux.sound_speed[a]);
@@ -286,32 +342,74 @@ void Run(MPI_Comm comm, const std::string &scene, const std::string &extra, Fina
   VecDestroy(&Y);
 }
 
-void CompareRuns(const std::string &scene, const std::string &extra) {
+// The largest differences of b from a: positions and energies relative to their largest
+// magnitude, velocities relative to the largest signal speed |v| + c (in a sound wave v is a
+// small perturbation whose forces are differences of O(P/h) terms, so max |v| is no scale),
+// the switches' coefficients (O(1), at least 0) relative to their largest; *same: bit for bit.
+struct Differences {
+  double d[5] = {0, 0, 0, 0, 0};  // x, v / (|v| + c), e, alpha, alpha_u
+  bool same = true;
+};
+Differences Compare(const Final &a, const Final &b) {
+  Differences r;
+  bool s[5];
+  r.d[0] = RelDiff(a.x, b.x, &s[0]);
+  r.d[2] = RelDiff(a.e, b.e, &s[2]);
+  r.d[3] = RelDiff(a.alpha, b.alpha, &s[3]);
+  r.d[4] = RelDiff(a.alpha_u, b.alpha_u, &s[4]);
+  s[1] = a.v.size() == b.v.size();
+  for (size_t i = 0; i < a.v.size() && i < b.v.size(); ++i) {
+    r.d[1] = std::max(r.d[1], std::fabs(a.v[i] - b.v[i]) / a.speed);
+    s[1] = s[1] && a.v[i] == b.v[i];
+  }
+  if (!s[1]) r.d[1] = std::max(r.d[1], a.v.size() == b.v.size() ? 0.0 : INFINITY);
+  for (bool x : s) r.same = r.same && x;
+  return r;
+}
+
+// Runs SCENE on 1 rank and on the first k ranks, k = 2 .. the launch's count, and compares the
+// final states: every field to 1e-12 and the same number of steps. round_off_limited: a scene
+// whose one-rank result itself moves by more than that under a perturbation at the rounding
+// level of h (the h solve's stopping point: the same run at -sph_h_tol 2e-14 instead of 1e-13,
+// which is what the rank count changes too, the h solve's guesses coming from the local set;
+// e.g. the Cullen-Dehnen switch's shock indicator is 0 where div v >= 0, so a div v that
+// rounding puts on either side of 0 moves alpha): each field then to 10 times that one-rank
+// change, when it exceeds 1e-12. alpha_tol: the tolerance of the viscosity switch's alpha
+// (its local target alpha_max S / (c^2 + S) has the slope alpha_max / c^2 at small S, large in
+// a cold gas, and a jump at div v = 0).
+void CompareRuns(const std::string &scene, const std::string &extra, bool round_off_limited = false,
+                 double alpha_tol = 1e-12) {
   Final one;
   Run(PETSC_COMM_SELF, scene, extra, &one);
+  double tol[5] = {1e-12, 1e-12, 1e-12, alpha_tol, 1e-12};
+  Differences sens;
+  if (round_off_limited) {
+    Final moved;
+    Run(PETSC_COMM_SELF, scene, extra + " -sph_h_tol 2e-14", &moved);
+    sens = Compare(one, moved);
+    for (int i = 0; i < 5; ++i) tol[i] = std::max(tol[i], 10 * sens.d[i]);
+    if (WorldRank() == 0)
+      std::printf("  run %-12s 1 rank at -sph_h_tol 2e-14 against 1e-13: x %.1e, v/(|v|+c) %.1e, e %.1e, "
+                  "alpha %.1e, alpha_u %.1e\n",
+                  scene.c_str(), sens.d[0], sens.d[1], sens.d[2], sens.d[3], sens.d[4]);
+  }
+  static const char *names[5] = {"positions", "velocities", "energies", "viscosity alpha", "conductivity alpha_u"};
   for (int k = 2; k <= WorldSize(); ++k) {
     MPI_Comm comm = FirstRanks(k);
     if (comm != MPI_COMM_NULL) {
       Final many;
       Run(comm, scene, extra, &many);
-      bool sx, sv, se;
-      // Velocities relative to the largest signal speed: in a sound wave v is a small
-      // perturbation whose forces are differences of O(P/h) terms, so max |v| is no scale.
-      const double dx = RelDiff(one.x, many.x, &sx), de = RelDiff(one.e, many.e, &se);
-      double dv = 0;
-      sv = one.v.size() == many.v.size();
-      for (size_t i = 0; i < one.v.size() && i < many.v.size(); ++i) {
-        dv = std::max(dv, std::fabs(one.v[i] - many.v[i]) / one.speed);
-        sv = sv && one.v[i] == many.v[i];
-      }
-      EXPECT_LE(dx, 1e-12) << scene << " positions on " << k << " ranks";
-      EXPECT_LE(dv, 1e-12) << scene << " velocities on " << k << " ranks";
-      EXPECT_LE(de, 1e-12) << scene << " energies on " << k << " ranks";
+      const Differences r = Compare(one, many);
+      for (int i = 0; i < 5; ++i) EXPECT_LE(r.d[i], tol[i]) << scene << " " << names[i] << " on " << k << " ranks";
       EXPECT_EQ(one.steps, many.steps) << scene << " on " << k << " ranks";
+      char switches[64] = "";
+      if (!one.alpha.empty()) std::snprintf(switches, sizeof switches, ", alpha %.1e", r.d[3]);
+      if (!one.alpha_u.empty())
+        std::snprintf(switches + std::strlen(switches), sizeof switches - std::strlen(switches), ", alpha_u %.1e", r.d[4]);
       if (WorldRank() == 0)
-        std::printf("  run %-12s %d ranks, %lld steps: max rel. difference x %.1e, v/(|v|+c) %.1e, e %.1e%s\n",
-                    scene.c_str(), k, (long long)many.steps, dx, dv, de,
-                    sx && sv && se ? " (bit for bit)" : "");
+        std::printf("  run %-12s %d ranks, %lld steps: max rel. difference x %.1e, v/(|v|+c) %.1e, e %.1e%s%s\n",
+                    scene.c_str(), k, (long long)many.steps, r.d[0], r.d[1], r.d[2], switches,
+                    r.same ? " (bit for bit)" : "");
       MPI_Comm_free(&comm);
     }
     MPI_Barrier(PETSC_COMM_WORLD);
@@ -323,6 +421,22 @@ TEST(Parallel, Sod1DIndependentOfRanks) { CompareRuns("sod1d", "-scene_n 450 -ts
 TEST(Parallel, Sod3DIndependentOfRanks) { CompareRuns("sod3d", "-scene_nl 12 -ts_max_time 0.04"); }
 TEST(Parallel, Sedov2DIndependentOfRanks) { CompareRuns("sedov2d", "-scene_n 32 -ts_max_time 0.01"); }
 TEST(Parallel, SoundWaveIndependentOfRanks) { CompareRuns("soundwave1d", "-scene_n 64 -ts_max_time 0.3"); }
+// SPHENIX's two switches, each a field of Y: the viscosity alpha (its rate reads the
+// neighbours' accelerations, exchanged after the force pass) and the conductivity alpha_u. F
+// with them agrees with one rank's to rounding (RhsEqualsOneRank); whole runs as far as the
+// switch lets rounding grow: on one rank, -sph_h_tol 2e-14 instead of 1e-13 moves Sod 1-D's
+// alpha by 1e-12 and Sod 3-D's by 1.7e-6 (an indicator that rounding puts on either side of
+// div v = 0), and Sedov's alpha differs by up to 6.3e-12 on 3 ranks (1e-15 on 2 and 4).
+TEST(Parallel, SwitchesSod1DIndependentOfRanks) {
+  CompareRuns("sod1d", "-scene_n 450 -ts_max_time 0.1 -sph_av_switch cullen-dehnen -sph_ac_switch sphenix", true);
+}
+TEST(Parallel, SwitchesSedov2DIndependentOfRanks) {
+  CompareRuns("sedov2d", "-scene_n 32 -ts_max_time 0.01 -sph_av_switch cullen-dehnen -sph_ac_switch sphenix",
+              false, 1e-10);
+}
+TEST(Parallel, SwitchesSod3DIndependentOfRanks) {
+  CompareRuns("sod3d", "-scene_nl 12 -ts_max_time 0.04 -sph_av_switch cullen-dehnen", true);
+}
 // IMEX (ARKODE's ARKStep, the implicit part by Newton-Krylov on the distributed Vec): heat
 // conduction in a static medium, and viscosity with its heating in a moving one.
 TEST(Parallel, ImexDiffusionIndependentOfRanks) { CompareRuns("diffusion1d", "-scene_n 200 -ts_max_time 0.05"); }
@@ -454,15 +568,34 @@ TEST(Parallel, RefusesWhatIsNotDistributedYet) {
   ASSERT_EQ(PetscOptionsClear(nullptr), 0);
   const std::string file = std::string(SPHARK_SOURCE_DIR) + "/options/sod1d.opts";
   ASSERT_EQ(PetscOptionsInsertFile(PETSC_COMM_SELF, nullptr, file.c_str(), PETSC_TRUE), 0);
-  ASSERT_EQ(PetscOptionsInsertString(nullptr, "-sph_av_switch cullen-dehnen"), 0);
+  ASSERT_EQ(PetscOptionsInsertString(nullptr, "-ts_type kdkbins"), 0);
   sphark::Problem problem(PETSC_COMM_WORLD);
+  ASSERT_EQ(problem.SetFromOptions(), 0);
   ASSERT_EQ(problem.SetPhysicsFromOptions(), 0);
   char name[64] = "";
   PetscBool set;
   ASSERT_EQ(PetscOptionsGetString(nullptr, nullptr, "-scene", name, sizeof name, &set), 0);
   ASSERT_EQ(problem.SetScene(name), 0);
   ASSERT_EQ(problem.SetParticlesFromScene(), 0);
-  EXPECT_NE(problem.SetUp(), 0);  // the Cullen-Dehnen switch: one rank only for now
+  ASSERT_EQ(problem.SetUp(), 0);
+  Vec Y;
+  TS ts;
+  ASSERT_EQ(problem.CreateState(&Y), 0);
+  ASSERT_EQ(TSCreate(PETSC_COMM_WORLD, &ts), 0);
+  ASSERT_EQ(problem.SetUpTS(ts, Y), 0);
+  EXPECT_NE(TSSetFromOptions(ts), 0);  // individual time steps (F on an active subset): one rank only
+  TSDestroy(&ts);
+  VecDestroy(&Y);
+  // The IAD scheme (its matrices are sums over a particle's neighbours): one rank only.
+  ASSERT_EQ(PetscOptionsClear(nullptr), 0);
+  ASSERT_EQ(PetscOptionsInsertFile(PETSC_COMM_SELF, nullptr, file.c_str(), PETSC_TRUE), 0);
+  ASSERT_EQ(PetscOptionsInsertString(nullptr, "-sph_scheme iad"), 0);
+  sphark::Problem iad(PETSC_COMM_WORLD);
+  ASSERT_EQ(iad.SetFromOptions(), 0);
+  ASSERT_EQ(iad.SetPhysicsFromOptions(), 0);
+  ASSERT_EQ(iad.SetScene(name), 0);
+  ASSERT_EQ(iad.SetParticlesFromScene(), 0);
+  EXPECT_NE(iad.SetUp(), 0);
   PetscOptionsClear(nullptr);
 }
 

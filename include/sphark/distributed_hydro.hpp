@@ -25,8 +25,11 @@
 //     is valid while h_a + 2 D < R_a for every particle (triangle inequality on the torus);
 //   * or the h just solved breaks that bound (then the evaluation is repeated on a new pattern).
 // Between builds every F broadcasts the state (bs values per ghost), then, after the density
-// pass, each ghost's h, rho, Omega from its owner (3 values) and, with the Balsara switch, its
-// factor (1 value). Exports are decided by the owner against every rank's bounding box
+// pass, each ghost's h, rho, Omega from its owner (3 values), with a viscosity switch its
+// factor (1 value: Balsara's, or alpha times it with cullen-dehnen), and with the time-dependent
+// switch, after the force pass, its acceleration (3 values: the switch's rate reads the
+// neighbours' div a). The conductivity switch (sphenix) needs nothing more: its alpha_u is in
+// the state rows. Exports are decided by the owner against every rank's bounding box
 // (O(n_owned x ranks) at a build).
 //
 // Rank independence: the pair sums are ordered by global index, so they are those of one rank

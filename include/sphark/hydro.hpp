@@ -151,10 +151,14 @@ class Hydro {
   //   GhostedState:   once the ghosts' h, rho, Omega are in: lists re-covered if some h
   //                   outgrew them, the equation of state of all and the switch of the owned;
   //   GhostedForces:  once the ghosts' switch factors are in: the derivatives of the owned
-  //                   rows of f (other rows untouched).
+  //                   rows of f (other rows untouched), without the switches' rates;
+  //   GhostedSwitches: once the ghosts' rows of f hold their owners' accelerations (read by
+  //                   -sph_av_switch cullen-dehnen): d alpha/dt and d alpha_u/dt of the owned
+  //                   rows (nothing without an evolving switch).
   PetscErrorCode GhostedDensity(const double *y, const PetscInt *owned, PetscInt k);
   PetscErrorCode GhostedState(const double *y);
   PetscErrorCode GhostedForces(const double *y, const PetscInt *owned, PetscInt k, double *f);
+  PetscErrorCode GhostedSwitches(const double *y, const PetscInt *owned, PetscInt k, double *f);
   // After GhostedState: v_sig of every local particle without the force pass (the CFL limit
   // at a state F was not evaluated at).
   PetscErrorCode GhostedSignalVelocities(const double *y) { return SignalVelocities(y); }

@@ -60,12 +60,10 @@ PetscErrorCode DistributedHydro::Setup(MPI_Comm comm, Hydro *local, const HydroO
   opts_ = opts;
   box_ = box;
   layout_ = layout;
-  PetscCheck(!layout.HasAlpha(), comm, PETSC_ERR_SUP,
-             "-sph_av_switch cullen-dehnen does not run on more than one MPI rank yet (its rate "
-             "needs the neighbours' accelerations): use -sph_av_switch balsara, or one rank");
-  PetscCheck(!layout.HasAlphaU(), comm, PETSC_ERR_SUP,
-             "-sph_ac_switch sphenix does not run on more than one MPI rank yet: use a constant "
-             "-sph_ac_alpha, or one rank");
+  // The IAD scheme's matrices C_a (and reconstructed gradients) are sums over each particle's
+  // neighbours, which a ghost's copy does not have: they would need one more exchange.
+  PetscCheck(opts.scheme != Scheme::kIad, comm, PETSC_ERR_SUP,
+             "-sph_scheme iad does not run on more than one MPI rank yet: use -sph_scheme classic, or one rank");
   factor_ = 1 + std::max(opts.neighbour_skin, 0.15);
   {
     Kernel kernel;
@@ -90,7 +88,10 @@ PetscErrorCode DistributedHydro::Setup(MPI_Comm comm, Hydro *local, const HydroO
 }
 
 double DistributedHydro::ghost_bytes_per_rhs() const {
-  const double per = 8.0 * (layout_.bs + 3 + (opts_.av_switch == ViscositySwitch::kBalsara ? 1 : 0));
+  // The state row, h rho Omega, the switch factor (Balsara's, or alpha times it), and with
+  // the time-dependent switch the acceleration (3 values).
+  const double per = 8.0 * (layout_.bs + 3 + (opts_.av_switch != ViscositySwitch::kNone ? 1 : 0) +
+                            (layout_.HasAlpha() ? 3 : 0));
   return per * (double)ghosts();
 }
 
@@ -297,7 +298,7 @@ PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool force
   }
   PetscErrorCode ierr = n_loc_ > 0 ? local_->GhostedState(y_loc_.data()) : 0;
   PetscCall(Agree(ierr, "The equation of state"));
-  if (opts_.av_switch == ViscositySwitch::kBalsara) {  // the ghosts' switch factors
+  if (opts_.av_switch != ViscositySwitch::kNone) {  // the ghosts' switch factors (x alpha)
     std::vector<double> &sw = local_->ghosted_switch();
     send1_.resize(n_own_);
     for (PetscInt i = 0; i < n_own_; ++i) send1_[i] = sw[owned_local_[i]];
@@ -310,6 +311,18 @@ PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool force
   if (!forces) PetscFunctionReturn(0);
   ierr = n_loc_ > 0 ? local_->GhostedForces(y_loc_.data(), owned_local_.data(), n_own_, f_loc_.data()) : 0;
   PetscCall(Agree(ierr, "The force pass"));
+  if ((layout_.HasAlpha() || layout_.HasAlphaU()) && !opts_.static_medium) {
+    if (layout_.HasAlpha()) {  // the ghosts' accelerations from their owners (the switch's div a)
+      send3_.assign(3 * (size_t)n_own_, 0.0);
+      for (PetscInt i = 0; i < n_own_; ++i)
+        for (int k = 0; k < d; ++k) send3_[3 * (size_t)i + k] = f_loc_[(size_t)owned_local_[i] * bs + layout_.v + k];
+      PetscCall(Broadcast(unit3_, send3_.data(), recv3_.data()));
+      for (PetscInt l = 0; l < n_loc_; ++l)
+        for (int k = 0; k < d; ++k) f_loc_[(size_t)l * bs + layout_.v + k] = recv3_[3 * (size_t)l + k];
+    }
+    ierr = n_loc_ > 0 ? local_->GhostedSwitches(y_loc_.data(), owned_local_.data(), n_own_, f_loc_.data()) : 0;
+    PetscCall(Agree(ierr, "The switches' rates"));
+  }
   for (PetscInt i = 0; i < n_own_; ++i) {
     const PetscInt l = owned_local_[i];
     std::copy(&f_loc_[(size_t)l * bs], &f_loc_[(size_t)(l + 1) * bs], &f[(size_t)i * bs]);

@@ -67,12 +67,14 @@ PetscErrorCode GatherStateView(MPI_Comm comm, const std::vector<std::int64_t> &g
   PetscCall(GatherField(comm, MPI_DOUBLE, counts, where, 1, &v->parts.mass));
   PetscCall(GatherField(comm, MPI_INT64_T, counts, where, 1, &v->parts.id));
   PetscCall(GatherField(comm, MPI_DOUBLE, counts, where, 3, &v->velocity));
-  {  // energies: with an ideal gas (a rank without particles has none to say so)
-    int has = v->energy.empty() ? 0 : 1, any = 0;
+  // The fields a state may lack: the energy (an ideal gas), the switches' alpha and alpha_u (a
+  // rank without particles has none of them to say which are there).
+  for (auto *f : {&v->energy, &v->alpha, &v->alpha_u}) {
+    int has = f->empty() ? 0 : 1, any = 0;
     PetscCallMPI(MPI_Allreduce(&has, &any, 1, MPI_INT, MPI_MAX, comm));
     if (any) {
-      v->energy.resize(n);
-      PetscCall(GatherField(comm, MPI_DOUBLE, counts, where, 1, &v->energy));
+      f->resize(n);
+      PetscCall(GatherField(comm, MPI_DOUBLE, counts, where, 1, f));
     }
   }
   for (auto *f : {&v->aux.h, &v->aux.rho, &v->aux.omega, &v->aux.pressure, &v->aux.sound_speed, &v->aux.v_sig}) {

@@ -11,6 +11,15 @@
 // ghost's P and c come out bit for bit as on its owner); the switch of a ghost is again its
 // owner's. The lists and the traversal are Hydro's own, so each sum runs over the same terms
 // in the same (global index) order as on one rank.
+//
+// The switches' rates (src/physics/hydro_switch.cpp, hydro_conduction_switch.cpp) run after the
+// force pass over the owned particles' gather sets. The viscosity switch's D_a = d(div v)_a/dt
+// (Cullen & Dehnen 2010, MNRAS 408, 669, section 3; src/physics/schemes/viscosity_switch.hpp)
+// reads the neighbours' accelerations, so the driver copies each ghost's acceleration from its
+// owner into its row of f before GhostedSwitches; the conductivity switch's Laplacian of u
+// (Price 2008, eq. 26, in SPHENIX's form, Borrow et al. 2022, MNRAS 511, 2367, section 2.5;
+// src/physics/schemes/conduction_switch.hpp) reads rho_b (a ghost's is its owner's), u_b and
+// alpha_b (state rows) and the owned particle's own v_sig (from its force pass).
 #include <omp.h>
 
 #include <algorithm>
@@ -35,12 +44,6 @@ void Hydro::SetSmoothingLengthGuess(const std::vector<double> &h) {
 
 PetscErrorCode Hydro::GhostedDensity(const double *y, const PetscInt *owned, PetscInt k) {
   PetscFunctionBeginUser;
-  PetscCheck(!layout_.HasAlpha(), PETSC_COMM_SELF, PETSC_ERR_SUP,
-             "-sph_av_switch cullen-dehnen does not run on more than one MPI rank yet (its rate "
-             "needs the neighbours' accelerations): use -sph_av_switch balsara or one rank");
-  PetscCheck(!layout_.HasAlphaU(), PETSC_COMM_SELF, PETSC_ERR_SUP,
-             "-sph_ac_switch sphenix does not run on more than one MPI rank yet: use a constant "
-             "-sph_ac_alpha, or one rank");
   PetscCall(PrepareNeighbours(y));
   const bool par = k >= kMinParallelGhosted;
   PetscCall(PetscLogEventBegin(ev_density, 0, 0, 0, 0));
@@ -125,6 +128,22 @@ PetscErrorCode Hydro::GhostedForces(const double *y, const PetscInt *owned, Pets
   }
   PetscCall(PetscLogEventEnd(ev_force, 0, 0, 0, 0));
   rhs_state_valid_ = false;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Hydro::GhostedSwitches(const double *y, const PetscInt *owned, PetscInt k, double *f) {
+  PetscFunctionBeginUser;
+  if (opts_.static_medium || !(layout_.HasAlpha() || layout_.HasAlphaU())) PetscFunctionReturn(0);
+  PetscCall(PetscLogEventBegin(ev_force, 0, 0, 0, 0));
+  struct Restore {
+    const PetscInt **force;
+    ~Restore() { *force = nullptr; }
+  } restore{&force_set_};
+  force_set_ = owned;
+  force_n_ = k;
+  if (layout_.HasAlpha()) (this->*switch_pass_)(y, f);
+  if (layout_.HasAlphaU()) (this->*conduction_switch_pass_)(y, f);
+  PetscCall(PetscLogEventEnd(ev_force, 0, 0, 0, 0));
   PetscFunctionReturn(0);
 }
 
