@@ -75,6 +75,9 @@ struct MultirateOptions {
   PetscInt limiter = 1;
   char coupling[64] = "ARKODE_MRI_GARK_ERK33a";      // -mr_coupling: MRIStep coupling table
   char fast_table[64] = "ARKODE_BOGACKI_SHAMPINE_4_2_3";  // -mr_fast_table: inner ERK table
+  // -mr_imex_coupling: the IMEX-MRI-GARK coupling of the slowest level when implicit physics is
+  // on (SetImplicit): ARKODE_IMEX_MRI_GARK3a, _3b (order 3) or ARKODE_IMEX_MRI_GARK4 (4).
+  char imex_coupling[64] = "ARKODE_IMEX_MRI_GARK3b";
   double dt_max = 0;            // -mr_dt_max: cap of the slow step (0: none)
   double wake_safety = 0.5;     // -mr_wake: a particle with dt_a < wake x its step at the step end wakes
   PetscInt max_redo = 4;        // retries of one slow step for wake-ups
@@ -106,7 +109,14 @@ struct MultirateStats {
   std::int64_t class_steps[kMaxClasses] = {};
   std::int64_t class_evals[kMaxClasses] = {};
   std::int64_t class_particles[kMaxClasses] = {};
+  // IMEX-MRI (SetImplicit): evaluations of the slow implicit part (every row), Newton and Krylov
+  // iterations of its stage solves, and Newton convergence failures.
+  std::int64_t implicit_evals = 0, newton_iters = 0, krylov_iters = 0, newton_fails = 0;
 };
+
+namespace internal {
+struct ImplicitStages;  // src/integrators/implicit_stages.hpp
+}
 
 class MultirateMRI {
  public:
@@ -118,6 +128,17 @@ class MultirateMRI {
   // hydro: the physics (set up); y: the state (a sequential Vec of hydro's layout), stepped in
   // place. The settings are fixed here.
   PetscErrorCode Setup(Hydro *hydro, const MultirateOptions &opts, Vec y, double t0);
+  // IMEX-MRI (before Setup; nullptr: explicit): the slowest level becomes an IMEX-MRI-GARK
+  // MRIStep (opts.imex_coupling) whose slow implicit function is stages' f_I (every row: the
+  // implicit physics of all particles), solved by its Newton-Krylov settings; rtol, atol and
+  // vatol (may be null) are the Newton solves' tolerances. The hydro classes stay explicit.
+  void SetImplicit(internal::ImplicitStages *stages, double rtol, double atol, Vec vatol) {
+    implicit_ = stages;
+    rtol_ = rtol;
+    atol_ = atol;
+    vatol_ = vatol;
+  }
+  internal::ImplicitStages *implicit() const { return implicit_; }
 
   // Fixes the classes for the whole run instead of choosing them at every step, and the slow
   // step H (> 0). For convergence studies: the splitting must not change as H is refined.
@@ -159,6 +180,7 @@ class MultirateMRI {
   int ClassRhs(int d, double t, N_Vector y, N_Vector f);
   int EvolveClass(int d, double t0, double tout, N_Vector y);
   int InnerFullRhs(int d, double t, N_Vector y, N_Vector f);
+  int ImplicitRhs(double t, N_Vector y, N_Vector f);  // f = f_I(y), every row
 
   struct Level {
     MultirateMRI *self;
@@ -204,6 +226,9 @@ class MultirateMRI {
   std::vector<int> forced_;       // woken in a redo of this step: at least this level (-1: none)
   MultirateStats stats_;
   PetscErrorCode error_ = 0;      // the PETSc error a callback met
+  internal::ImplicitStages *implicit_ = nullptr;  // IMEX-MRI: the slow implicit part's solves
+  double rtol_ = 0, atol_ = 0;
+  Vec vatol_ = nullptr;
 };
 
 // The TS type "mri" (registered by RegisterTSTypes; src/integrators/ts_mri.cpp): one slow step
@@ -211,5 +236,8 @@ class MultirateMRI {
 // types); GetMultirateStats gives its counters (*is_mri false for other types).
 PetscErrorCode SetMultirateHydro(TS ts, Hydro *hydro);
 PetscErrorCode GetMultirateStats(TS ts, MultirateStats *stats, PetscBool *is_mri);
+// Fixes the classes (cls[a] in [0, classes)) and the slow step H of the TS type "mri" for its
+// next solves (MultirateMRI::FixClasses; for convergence studies); a no-op for other types.
+PetscErrorCode FixMultirateClasses(TS ts, const std::vector<int> &cls, double H);
 
 }  // namespace sphark

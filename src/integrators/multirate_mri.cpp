@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "integrators/implicit_stages.hpp"
 #include "sphark/rate_classes.hpp"
 
 namespace sphark {
@@ -44,6 +45,27 @@ int InnerFull(MRIStepInnerStepper s, realtype t, N_Vector y, N_Vector f, int) {
   return l->self->InnerFullRhs(l->d, t, y, f);
 }
 
+// IMEX-MRI: the slow implicit function and the stage solves' callbacks (user data: level 0).
+int ImplicitCallback(realtype t, N_Vector y, N_Vector f, void *ctx) {
+  return static_cast<MultirateMRI::Level *>(ctx)->self->ImplicitRhs(t, y, f);
+}
+internal::ImplicitStages *StagesOfLevel(void *ctx) {
+  return static_cast<MultirateMRI::Level *>(ctx)->self->implicit();
+}
+constexpr internal::ImplicitModuleCalls kMriImplicitCalls = {
+    "MRIStep",        MRIStepSetLinearSolver, MRIStepSetJacTimes,       MRIStepSetPreconditioner,
+    MRIStepSetLinear, MRIStepSetNonlinear,    MRIStepSetMaxNonlinIters, nullptr,
+    MRIStepSetNonlinConvCoef, MRIStepSetEpsLin, MRIStepSetPredictorMethod};
+
+// Whether the coupling named has an explicit part only, an implicit part only, or both.
+void CouplingKind(const char *name, bool *loaded, bool *explicit_part, bool *implicit_part) {
+  MRIStepCoupling c = MRIStepCoupling_LoadTableByName(name);
+  *loaded = c != nullptr;
+  *explicit_part = c && c->W;
+  *implicit_part = c && c->G;
+  if (c) MRIStepCoupling_Free(c);
+}
+
 // A SUNDIALS flag as a PETSc error with ARKODE's name for it.
 PetscErrorCode Flag(int flag, const char *what) {
   PetscFunctionBeginUser;
@@ -61,6 +83,7 @@ PetscErrorCode MultirateOptionsRead(PetscOptionItems *PetscOptionsObject, Multir
   PetscCall(PetscOptionsInt("-mr_ratio", "Ratio of a class's step to the next faster class's, any integer >= 2 (0: 2^levels; 3 matches the three equal stage intervals of ARKODE_MRI_GARK_ERK33a)", nullptr, o->ratio, &o->ratio, nullptr));
   PetscCall(PetscOptionsInt("-mr_limiter", "Time-step limiter: at most this many levels slower than any neighbour", nullptr, o->limiter, &o->limiter, nullptr));
   PetscCall(PetscOptionsString("-mr_coupling", "MRIStep coupling table (ARKODE_MRI_GARK_ERK33a, ARKODE_MIS_KW3, ARKODE_MRI_GARK_ERK45a)", nullptr, o->coupling, o->coupling, sizeof(o->coupling), nullptr));
+  PetscCall(PetscOptionsString("-mr_imex_coupling", "IMEX-MRI-GARK coupling of the slowest class when implicit physics is on (ARKODE_IMEX_MRI_GARK3a, ARKODE_IMEX_MRI_GARK3b, ARKODE_IMEX_MRI_GARK4)", nullptr, o->imex_coupling, o->imex_coupling, sizeof(o->imex_coupling), nullptr));
   PetscCall(PetscOptionsString("-mr_fast_table", "ERK table of the fast (inner) integration", nullptr, o->fast_table, o->fast_table, sizeof(o->fast_table), nullptr));
   PetscCall(PetscOptionsReal("-mr_wake", "Wake-up: a slow step is taken again when a slow particle's stable step at its end is below this times the step", nullptr, o->wake_safety, &o->wake_safety, nullptr));
   PetscCall(PetscOptionsReal("-mr_dt_max", "Largest slow step (0: no cap)", nullptr, o->dt_max, &o->dt_max, nullptr));
@@ -103,6 +126,12 @@ PetscErrorCode MultirateOptionsCheck(const MultirateOptions &opts) {
   PetscCheck(explicit_only, PETSC_COMM_WORLD, PETSC_ERR_ARG_WRONG,
              "MRIStep coupling %s is implicit: the multirate hydrodynamics is explicit; give "
              "ARKODE_MRI_GARK_ERK33a, ARKODE_MIS_KW3 or ARKODE_MRI_GARK_ERK45a", o->coupling);
+  bool loaded, ex, im;
+  CouplingKind(o->imex_coupling, &loaded, &ex, &im);
+  PetscCheck(loaded && ex && im, PETSC_COMM_WORLD, PETSC_ERR_ARG_WRONG,
+             "-mr_imex_coupling %s is %s: give ARKODE_IMEX_MRI_GARK3a, ARKODE_IMEX_MRI_GARK3b or "
+             "ARKODE_IMEX_MRI_GARK4", o->imex_coupling,
+             !loaded ? "not an MRIStep coupling" : ex ? "explicit only" : "implicit only (no explicit part for the hydrodynamics)");
   ARKodeButcherTable b = ARKodeButcherTable_LoadERKByName(o->fast_table);
   PetscCheck(b, PETSC_COMM_WORLD, PETSC_ERR_ARG_UNKNOWN_TYPE,
              "Unknown ERK table %s for -mr_fast_table: give an ARKODE ERK name such as "
@@ -186,12 +215,33 @@ PetscErrorCode MultirateMRI::Setup(Hydro *hydro, const MultirateOptions &opts, V
       PetscCall(Flag(MRIStepInnerStepper_SetFullRhsFn(st, InnerFull), "MRIStepInnerStepper_SetFullRhsFn"));
     }
     if (d + 1 < K) {
-      void *m = MRIStepCreate(ClassCallback, nullptr, t0, ny_, static_cast<MRIStepInnerStepper>(stepper_[d + 1]), ctx);
+      // IMEX-MRI: the slowest level's implicit part is the implicit physics of every row.
+      const bool imex = d == 0 && implicit_;
+      void *m = MRIStepCreate(ClassCallback, imex ? ImplicitCallback : nullptr, t0, ny_, static_cast<MRIStepInnerStepper>(stepper_[d + 1]), ctx);
       PetscCheck(m, PETSC_COMM_SELF, PETSC_ERR_LIB, "MRIStepCreate failed");
       mri_[d] = m;
       PetscCall(Flag(MRIStepSetUserData(m, &level_ctx_[d]), "MRIStepSetUserData"));
       PetscCall(Flag(MRIStepSetErrFile(m, nullptr), "MRIStepSetErrFile"));
-      flag = MRIStepSetCoupling(m, c);
+      if (imex) {
+        MRIStepCoupling ci = MRIStepCoupling_LoadTableByName(opts.imex_coupling);
+        PetscCheck(ci, PETSC_COMM_SELF, PETSC_ERR_ARG_UNKNOWN_TYPE, "Unknown MRIStep coupling %s", opts.imex_coupling);
+        flag = MRIStepSetCoupling(m, ci);
+        MRIStepCoupling_Free(ci);
+        PetscCall(Flag(flag, "MRIStepSetCoupling (IMEX)"));
+        if (vatol_) {
+          N_Vector nv = N_VMake_Petsc(vatol_, ctx);  // MRIStep keeps its own copy
+          flag = MRIStepSVtolerances(m, rtol_, nv);
+          N_VDestroy(nv);
+        } else {
+          flag = MRIStepSStolerances(m, rtol_, atol_);
+        }
+        PetscCall(Flag(flag, "MRIStepSStolerances"));
+        implicit_->callback_error = &error_;
+        PetscCall(internal::ImplicitStagesSetUp(implicit_, ny_, ctx));
+        PetscCall(internal::ApplyImplicitStages<StagesOfLevel>(implicit_, m, kMriImplicitCalls));
+      } else {
+        flag = MRIStepSetCoupling(m, c);
+      }
       if (flag >= 0) flag = MRIStepSetMaxNumSteps(m, 1 << 20);
     }
   }
@@ -260,6 +310,11 @@ int MultirateMRI::ClassRhs(int d, double t, N_Vector y, N_Vector f) {
   return 0;
 }
 
+int MultirateMRI::ImplicitRhs(double t, N_Vector y, N_Vector f) {
+  ++stats_.implicit_evals;
+  return internal::ImplicitRhsOf(implicit_, t, y, f);
+}
+
 int MultirateMRI::InnerFullRhs(int d, double, N_Vector y, N_Vector f) {
   const double *py;
   double *pf;
@@ -276,6 +331,9 @@ int MultirateMRI::InnerFullRhs(int d, double, N_Vector y, N_Vector f) {
 // one step, exact for its polynomial), the MRIStep of level d otherwise.
 int MultirateMRI::EvolveClass(int d, double t0, double tout, N_Vector y) {
   const double span = tout - t0;
+  // An interval of length zero (the last stage of an IMEX-MRI-GARK step that ends on the stop
+  // time can be asked for one): y is unchanged.
+  if (span == 0) return 0;
   const bool last = d + 1 >= depth_;
   const double h = d < depth_ ? h_[d] : span;
   const long n = std::max(1L, (long)std::ceil(span / h * (1 - 1e-10)));
@@ -367,7 +425,8 @@ PetscErrorCode MultirateMRI::Classify(const double *y, double t_stop, int j_cap)
   const PetscInt n = hydro_->size();
   const int K = (int)opts_.classes, Lmax = DeepestLevel();
   if (fixed_) {
-    H_ = std::min(fixed_H_, t_stop - t_);
+    // A step that ends within round-off of t_stop lands on it (no sliver of a step after it).
+    H_ = fixed_H_ >= (t_stop - t_) * (1 - 1e-10) ? t_stop - t_ : fixed_H_;
     PetscCall(GroupClasses(fixed_class_, 1000));
     PetscFunctionReturn(0);
   }
@@ -446,9 +505,29 @@ PetscErrorCode MultirateMRI::Step(double t_stop, double *t_out) {
     // An unstable step (a particle's pressure or density gone bad: a signal outran the limiter's
     // buffer within one slow step) is taken again with the slow step halved; its error is held
     // back until then.
+    long nni0 = 0, nli0 = 0, ncf0 = 0, nni1 = 0, nli1 = 0, ncf1 = 0;
+    if (implicit_) {
+      MRIStepGetNumNonlinSolvIters(mri_[0], &nni0);
+      MRIStepGetNumLinIters(mri_[0], &nli0);
+      MRIStepGetNumNonlinSolvConvFails(mri_[0], &ncf0);
+    }
     PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, nullptr));
     const int flag = MRIStepEvolve(mri_[0], t_ + H_, ny_, &t_reached, ARK_ONE_STEP);
     PetscCall(PetscPopErrorHandler());
+    if (implicit_) {  // counters since the last reset (a reset may zero them)
+      MRIStepGetNumNonlinSolvIters(mri_[0], &nni1);
+      MRIStepGetNumLinIters(mri_[0], &nli1);
+      MRIStepGetNumNonlinSolvConvFails(mri_[0], &ncf1);
+      stats_.newton_iters += nni1 >= nni0 ? nni1 - nni0 : nni1;
+      stats_.krylov_iters += nli1 >= nli0 ? nli1 - nli0 : nli1;
+      stats_.newton_fails += ncf1 >= ncf0 ? ncf1 - ncf0 : ncf1;
+      PetscCheck(error_ || (flag != ARK_CONV_FAILURE && flag != ARK_LSETUP_FAIL && flag != ARK_LSOLVE_FAIL),
+                 PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
+                 "The implicit stages of the IMEX-MRI step from t = %g over %g did not converge "
+                 "(%s): raise -arkode_krylov_maxl or -arkode_max_nonlin_iters, choose a stronger "
+                 "-arkode_pc_type, or give a shorter slow step (-mr_dt_max)", t_, H_,
+                 MRIStepGetReturnFlagName(flag));
+    }
     if (!fixed_ && flag < 0 && error_ == PETSC_ERR_FP && j_best_ > 0 && attempt < opts_.max_redo) {
       stats_.redone++;
       stats_.unstable++;

@@ -502,13 +502,9 @@ PetscErrorCode TSSetUp_ARKode(TS ts) {
     ark->mem = ARKStepCreate(ComputeRHS, nullptr, ts->ptime, ark->y, ark->sunctx);
     PetscCheck(ark->mem, PetscObjectComm((PetscObject)ts), PETSC_ERR_LIB, "ARKStepCreate failed");
   } else if (ark->imex) {
-    PetscCall(VecDuplicate(ts->vec_sol, &ark->zero));
-    PetscCall(VecZeroEntries(ark->zero));
     ark->mem = ARKStepCreate(ComputeRHS, ComputeImplicitRHS, ts->ptime, ark->y, ark->sunctx);
     PetscCheck(ark->mem, PetscObjectComm((PetscObject)ts), PETSC_ERR_LIB, "ARKStepCreate failed");
-    ark->ls = SUNLinSol_SPGMR(ark->y, ark->use_pc ? SUN_PREC_LEFT : SUN_PREC_NONE,
-                              (int)ark->krylov_maxl, ark->sunctx);
-    PetscCheck(ark->ls, PetscObjectComm((PetscObject)ts), PETSC_ERR_LIB, "SUNLinSol_SPGMR failed");
+    PetscCall(ImplicitStagesSetUp(&ark->stages, ark->y, ark->sunctx));
   } else {
     ark->mem = ERKStepCreate(ComputeRHS, ts->ptime, ark->y, ark->sunctx);
     PetscCheck(ark->mem, PetscObjectComm((PetscObject)ts), PETSC_ERR_LIB, "ERKStepCreate failed");
@@ -527,13 +523,10 @@ PetscErrorCode TSReset_ARKode(TS ts) {
   PetscFunctionBegin;
   if (ark->mem) ark->calls->Free(&ark->mem);
   ark->mem = nullptr;
-  if (ark->ls) SUNLinSolFree(ark->ls);
-  ark->ls = nullptr;
+  PetscCall(ImplicitStagesReset(&ark->stages));
   if (ark->y) N_VDestroy(ark->y);  // the wrappers do not own their Vecs
   if (ark->w) N_VDestroy(ark->w);
   ark->y = ark->w = nullptr;
-  PetscCall(VecDestroy(&ark->zero));
-  ark->jac_vec = nullptr;
   PetscCall(DestroySundialsBase(ark));
   ark->acc = Counters{};
   ark->history = ControllerHistory{};
@@ -544,7 +537,7 @@ PetscErrorCode TSReset_ARKode(TS ts) {
 PetscErrorCode TSDestroy_ARKode(TS ts) {
   PetscFunctionBegin;
   PetscCall(TSReset_ARKode(ts));
-  PetscCall(PCDestroy(&Data(ts)->pc));
+  PetscCall(ImplicitStagesDestroy(&Data(ts)->stages));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kGetStatsName, nullptr));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kUsesImexName, nullptr));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetImplicitLinearName, nullptr));
@@ -610,35 +603,7 @@ PetscErrorCode TSSetFromOptions_ARKode(TS ts, PetscOptionItems *PetscOptionsObje
   }
   PetscCheck(!(ark->ark_table[0] && ark->order), comm, PETSC_ERR_ARG_INCOMP,
              "Give -arkode_ark_table or -arkode_order, not both");
-  PetscCall(PetscOptionsBool("-arkode_implicit_linear",
-                             "The implicit part is linear in y: one Newton iteration per stage",
-                             "ARKStepSetLinear", ark->implicit_linear, &ark->implicit_linear,
-                             nullptr));
-  PetscCall(PetscOptionsBool("-arkode_dq_jtimes",
-                             "Jacobian-vector products by ARKODE's difference quotient of f_I "
-                             "instead of the IJacobian",
-                             "ARKStepSetJacTimes", ark->dq_jtimes, &ark->dq_jtimes, nullptr));
-  PetscCall(PetscOptionsInt("-arkode_max_nonlin_iters", "Newton iterations per implicit stage "
-                            "(0: ARKODE's default 3)", "ARKStepSetMaxNonlinIters",
-                            ark->max_nonlin_iters, &ark->max_nonlin_iters, nullptr));
-  PetscCall(PetscOptionsInt("-arkode_max_conv_fails", "Nonlinear convergence failures allowed "
-                            "per step (0: ARKODE's default 10)", "ARKStepSetMaxConvFails",
-                            ark->max_conv_fails, &ark->max_conv_fails, nullptr));
-  PetscCall(PetscOptionsReal("-arkode_nonlin_conv_coef", "Newton convergence coefficient "
-                             "(0: ARKODE's default 0.1)", "ARKStepSetNonlinConvCoef",
-                             ark->nonlin_conv_coef, &ark->nonlin_conv_coef, nullptr));
-  PetscCall(PetscOptionsInt("-arkode_krylov_maxl", "SPGMR Krylov dimension (SUNDIALS' own default 5 leaves stiff solves unconverged)",
-                            "SUNLinSol_SPGMR", ark->krylov_maxl, &ark->krylov_maxl, nullptr));
-  PetscCall(PetscOptionsReal("-arkode_eps_lin", "Linear/nonlinear tolerance ratio (0: ARKODE's "
-                             "0.05)", "ARKStepSetEpsLin", ark->eps_lin, &ark->eps_lin, nullptr));
-  PetscCall(PetscOptionsInt("-arkode_predictor", "Implicit stage predictor 0-4 (-1: ARKODE's "
-                            "default)", "ARKStepSetPredictorMethod", ark->predictor,
-                            &ark->predictor, nullptr));
-  PetscCheck(ark->max_nonlin_iters >= 0 && ark->max_conv_fails >= 0 && ark->krylov_maxl >= 1 &&
-                 ark->nonlin_conv_coef >= 0 && ark->eps_lin >= 0 && ark->predictor <= 4,
-             comm, PETSC_ERR_ARG_OUTOFRANGE,
-             "-arkode_max_nonlin_iters, _max_conv_fails, _nonlin_conv_coef and _eps_lin must be "
-             ">= 0, -arkode_krylov_maxl >= 1, -arkode_predictor at most 4");
+  PetscCall(ImplicitStagesOptionsRead(PetscOptionsObject, &ark->stages, comm));
   PetscCall(PetscOptionsEList("-arkode_adapt", "ARKODE error controller",
                               "ERKStepSetAdaptivityMethod", kAdaptNames, kNumAdapt,
                               kAdaptNames[adapt], &adapt, &flg));
@@ -660,13 +625,8 @@ PetscErrorCode TSSetFromOptions_ARKode(TS ts, PetscOptionItems *PetscOptionsObje
   PetscCheck(!flg || (nbounds == 2 && ark->step_bounds[0] <= 1 && ark->step_bounds[1] >= 1), comm,
              PETSC_ERR_ARG_OUTOFRANGE, "-arkode_fixed_step_bounds takes lb,ub with lb <= 1 <= ub");
   PetscOptionsHeadEnd();
-  {  // the implicit stages' PC and its options (-arkode_pc_type ...; listed by -help)
-    PC pc = nullptr;
-    PetscCall(GetPC(ts, &pc));
-    PetscCall(PCSetFromOptions(pc));
-    PetscCall(PetscObjectTypeCompare((PetscObject)pc, PCNONE, &flg));
-    ark->use_pc = flg ? PETSC_FALSE : PETSC_TRUE;
-  }
+  ark->stages.ts = ts;  // the implicit stages' PC and its options (-arkode_pc_type ...; -help)
+  PetscCall(ImplicitStagesPCFromOptions(&ark->stages));
   PetscFunctionReturn(0);
 }
 
@@ -688,18 +648,7 @@ PetscErrorCode TSView_ARKode(TS ts, PetscViewer viewer) {
       PetscCall(PetscViewerASCIIPrintf(viewer,
                                        "  ARKODE ARKStep IMEX: default pair of order %" PetscInt_FMT
                                        "\n", ark->order));
-    PetscCall(PetscViewerASCIIPrintf(viewer,
-                                     "  implicit stages: %s Newton, SPGMR (maxl %" PetscInt_FMT
-                                     "), J v by %s, %s preconditioner\n",
-                                     ark->implicit_linear ? "linear (one iteration)" : "nonlinear",
-                                     ark->krylov_maxl,
-                                     ark->dq_jtimes ? "difference quotients" : "the IJacobian",
-                                     ark->use_pc ? "PETSc PC" : "no"));
-    if (ark->use_pc && ark->pc) {
-      PetscCall(PetscViewerASCIIPushTab(viewer));
-      PetscCall(PCView(ark->pc, viewer));
-      PetscCall(PetscViewerASCIIPopTab(viewer));
-    }
+    PetscCall(ImplicitStagesView(&ark->stages, viewer));
   } else {
     // The table: ARKODE's current one if it has one, else loaded by name.
     if (ark->mem && !ark->erk_via_arkstep) (void)ERKStepGetCurrentButcherTable(ark->mem, &current);
@@ -809,7 +758,7 @@ PetscErrorCode TSSetIMEX_ARKode(TS ts, PetscBool imex) {
 
 PetscErrorCode TSSetImplicitLinear_ARKode(TS ts, PetscBool linear) {
   PetscFunctionBegin;
-  Data(ts)->implicit_linear = linear;
+  Data(ts)->stages.implicit_linear = linear;
   PetscFunctionReturn(0);
 }
 

@@ -6,8 +6,8 @@
 #include <arkode/arkode_erkstep.h>  // first: arkode_butcher_erk.h needs its <stdio.h>
 #include <arkode/arkode_arkstep.h>
 #include <petscpc.h>
-#include <sunlinsol/sunlinsol_spgmr.h>
 
+#include "integrators/implicit_stages.hpp"
 #include "integrators/sundials_common.hpp"
 
 namespace sphark::internal {
@@ -111,22 +111,7 @@ struct TSARKode : SundialsBase {
   // IMEX.
   PetscBool imex = PETSC_FALSE;
   char ark_table[32] = "";              // empty: order or default pair
-  PetscBool implicit_linear = PETSC_FALSE;
-  PetscInt max_nonlin_iters = 0;        // 0: ARKODE's defaults for these
-  PetscInt max_conv_fails = 0;
-  PetscReal nonlin_conv_coef = 0;
-  PetscInt krylov_maxl = 30;            // SUNDIALS' default 5 truncates stiff diffusion solves
-  PetscReal eps_lin = 0;
-  PetscInt predictor = -1;
-  SUNLinearSolver ls = nullptr;
-  PC pc = nullptr;                      // preconditioner of the implicit stages
-  PetscBool use_pc = PETSC_TRUE;        // pc type is not "none"
-  PetscBool dq_jtimes = PETSC_FALSE;    // -arkode_dq_jtimes: ARKODE's difference quotient
-  Vec zero = nullptr;                   // y' = 0 for f_I = -F(t, y, 0)
-  PetscReal jac_shift = 0;              // the shift the IJacobian matrix was last formed with
-  Vec jac_vec = nullptr;                // ... the state it was formed at, and its object state
-  PetscObjectState jac_vec_state = 0;
-  PetscReal pc_gamma = 1;               // gamma of the last preconditioner set-up
+  ImplicitStages stages;                // the implicit stages' Newton-Krylov solve and options
 };
 
 inline TSARKode *Data(TS ts) {

@@ -12,7 +12,9 @@
 
 #include <cmath>
 #include <new>
+#include <vector>
 
+#include "integrators/implicit_stages.hpp"
 #include "integrators/sundials_common.hpp"
 #include "sphark/integrators.hpp"
 #include "sphark/multirate.hpp"
@@ -23,17 +25,29 @@ namespace {
 
 constexpr char kSetHydroName[] = "SpharkTSSetMultirateHydro_C";
 constexpr char kGetStatsMriName[] = "SpharkTSGetMultirateStats_C";
+constexpr char kFixClassesName[] = "SpharkTSFixMultirateClasses_C";
 
 struct TSMri {
+  internal::ImplicitStages stages;   // IMEX-MRI: the slow implicit part's solves (before mri:
+                                     // destroyed after it)
   MultirateMRI mri;
   MultirateOptions opts;
   Hydro *hydro = nullptr;
   Vec wrapped = nullptr;             // the Vec the integrator steps (ts->vec_sol at set-up)
   PetscObjectState last_state = 0;   // its state after the last step
   bool ready = false;
+  std::vector<int> fixed_classes;    // FixMultirateClasses (empty: chosen at every step)
+  double fixed_H = 0;
 };
 
 TSMri *Data(TS ts) { return static_cast<TSMri *>(ts->data); }
+
+// Implicit physics on: the slow level is IMEX-MRI-GARK, with the TS's IFunction as f_I.
+bool ImplicitOn(const TSMri *m) {
+  if (!m->hydro) return false;
+  const HydroOptions &o = m->hydro->options();
+  return o.conductivity != 0 || o.viscosity != 0 || o.cooling_rate != 0;
+}
 
 PetscErrorCode TSStep_Mri(TS ts) {
   TSMri *m = Data(ts);
@@ -43,12 +57,24 @@ PetscErrorCode TSStep_Mri(TS ts) {
   PetscObjectState state;
   PetscCall(PetscObjectStateGet((PetscObject)ts->vec_sol, &state));
   if (!m->ready || m->wrapped != ts->vec_sol) {
-    const HydroOptions &o = m->hydro->options();
-    PetscCheck(o.conductivity == 0 && o.viscosity == 0 && o.cooling_rate == 0,
-               PetscObjectComm((PetscObject)ts), PETSC_ERR_SUP,
-               "-ts_type mri integrates the hydrodynamics only: drop -sph_conductivity, "
-               "-sph_viscosity and -sph_cooling_rate, or use -ts_type arkode");
+    if (ImplicitOn(m)) {
+      TSIFunction ifunction = nullptr;
+      PetscCall(TSGetIFunction(ts, nullptr, &ifunction, nullptr));
+      PetscCheck(ifunction, PetscObjectComm((PetscObject)ts), PETSC_ERR_ORDER,
+                 "-ts_type mri with implicit physics (-sph_conductivity, -sph_viscosity, "
+                 "-sph_cooling_rate) takes it from the TS's IFunction: set the TS up with "
+                 "sphark::Problem::SetUpTS and TSSetFromOptions");
+      PetscCheck(m->hydro->options().implicit_geometry_current, PetscObjectComm((PetscObject)ts),
+                 PETSC_ERR_SUP,
+                 "-ts_type mri with implicit physics needs -sph_implicit_geometry current: F on "
+                 "an active subset leaves no full explicit evaluation to take a frozen geometry from");
+      m->stages.ts = ts;
+      m->mri.SetImplicit(&m->stages, ts->rtol, ts->atol, ts->vatol);
+    } else {
+      m->mri.SetImplicit(nullptr, 0, 0, nullptr);
+    }
     PetscCall(m->mri.Setup(m->hydro, m->opts, ts->vec_sol, ts->ptime));
+    if (!m->fixed_classes.empty()) m->mri.FixClasses(m->fixed_classes, m->fixed_H);
     m->wrapped = ts->vec_sol;
     m->ready = true;
   } else if (ts->steprestart || state != m->last_state || m->mri.time() != ts->ptime) {
@@ -67,7 +93,7 @@ PetscErrorCode TSStep_Mri(TS ts) {
 
 PetscErrorCode TSSetUp_Mri(TS ts) {
   PetscFunctionBegin;
-  PetscCall(internal::CheckExplicitProblem(ts, "mri"));
+  if (!ImplicitOn(Data(ts))) PetscCall(internal::CheckExplicitProblem(ts, "mri"));
   Data(ts)->ready = false;
   PetscFunctionReturn(0);
 }
@@ -83,7 +109,12 @@ PetscErrorCode TSDestroy_Mri(TS ts) {
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetHydroName, nullptr));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kGetStatsMriName, nullptr));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, internal::kGetStatsName, nullptr));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, internal::kUsesImexName, nullptr));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, internal::kSetImplicitLinearName, nullptr));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kFixClassesName, nullptr));
+  internal::ImplicitStages stages = Data(ts)->stages;  // freed after the MRIStep that uses it
   delete Data(ts);
+  PetscCall(internal::ImplicitStagesDestroy(&stages));
   ts->data = nullptr;
   PetscFunctionReturn(0);
 }
@@ -92,7 +123,12 @@ PetscErrorCode TSSetFromOptions_Mri(TS ts, PetscOptionItems *PetscOptionsObject)
   PetscFunctionBegin;
   PetscOptionsHeadBegin(PetscOptionsObject, "Multirate (MRIStep) options");
   PetscCall(MultirateOptionsRead(PetscOptionsObject, &Data(ts)->opts));
+  // IMEX-MRI: the Newton-Krylov settings of the implicit stages, as for -ts_type arkode.
+  PetscCall(internal::ImplicitStagesOptionsRead(PetscOptionsObject, &Data(ts)->stages,
+                                                PetscObjectComm((PetscObject)ts)));
   PetscOptionsHeadEnd();
+  Data(ts)->stages.ts = ts;
+  PetscCall(internal::ImplicitStagesPCFromOptions(&Data(ts)->stages));  // -arkode_pc_type ...
   PetscFunctionReturn(0);
 }
 
@@ -109,6 +145,21 @@ PetscErrorCode TSView_Mri(TS ts, PetscViewer viewer) {
                                    m->opts.classes, m->opts.coupling, m->opts.fast_table,
                                    m->opts.ratio ? (double)m->opts.ratio : std::ldexp(1.0, (int)m->opts.levels),
                                    m->opts.limiter, m->opts.wake_safety));
+  if (ImplicitOn(m)) {
+    PetscCall(PetscViewerASCIIPrintf(viewer,
+                                     "  IMEX-MRI: slowest class by %s, the implicit physics (every "
+                                     "particle) as its slow implicit part\n",
+                                     m->opts.imex_coupling));
+    PetscCall(internal::ImplicitStagesView(&m->stages, viewer));
+    if (m->ready) {
+      const MultirateStats &s = m->mri.stats();
+      PetscCall(PetscViewerASCIIPrintf(viewer,
+                                       "  implicit part: %lld evaluations, %lld Newton and %lld "
+                                       "Krylov iterations, %lld Newton failures\n",
+                                       (long long)s.implicit_evals, (long long)s.newton_iters,
+                                       (long long)s.krylov_iters, (long long)s.newton_fails));
+    }
+  }
   if (m->ready) {
     const MultirateStats &s = m->mri.stats();
     PetscCall(PetscViewerASCIIPrintf(
@@ -128,12 +179,37 @@ PetscErrorCode TSGetIntegratorStats_Mri(TS ts, IntegratorStats *stats) {
   stats->steps = ts->steps;
   stats->rejected = m->ready ? (PetscInt)m->mri.stats().redone : 0;
   stats->rhs_evals = m->ready ? (PetscInt)(m->mri.stats().slow_evals + m->mri.stats().fast_evals) : 0;
+  if (m->ready) {
+    stats->nonlinear_iters = (PetscInt)m->mri.stats().newton_iters;
+    stats->linear_iters = (PetscInt)m->mri.stats().krylov_iters;
+    stats->nonlinear_fails = (PetscInt)m->mri.stats().newton_fails;
+  }
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode TSSetMultirateHydro_Mri(TS ts, Hydro *hydro) {
   PetscFunctionBegin;
   Data(ts)->hydro = hydro;
+  Data(ts)->ready = false;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TSUsesImex_Mri(TS ts, PetscBool *imex) {
+  PetscFunctionBegin;
+  *imex = ImplicitOn(Data(ts)) ? PETSC_TRUE : PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TSSetImplicitLinear_Mri(TS ts, PetscBool linear) {
+  PetscFunctionBegin;
+  Data(ts)->stages.implicit_linear = linear;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TSFixClasses_Mri(TS ts, const std::vector<int> *cls, double H) {
+  PetscFunctionBegin;
+  Data(ts)->fixed_classes = *cls;
+  Data(ts)->fixed_H = H;
   Data(ts)->ready = false;
   PetscFunctionReturn(0);
 }
@@ -166,6 +242,9 @@ PetscErrorCode TSCreate_Mri(TS ts) {
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetHydroName, TSSetMultirateHydro_Mri));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kGetStatsMriName, TSGetMultirateStats_Mri));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kGetStatsName, TSGetIntegratorStats_Mri));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kUsesImexName, TSUsesImex_Mri));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetImplicitLinearName, TSSetImplicitLinear_Mri));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kFixClassesName, TSFixClasses_Mri));
   PetscFunctionReturn(0);
 }
 
@@ -174,6 +253,12 @@ PetscErrorCode TSCreate_Mri(TS ts) {
 PetscErrorCode SetMultirateHydro(TS ts, Hydro *hydro) {
   PetscFunctionBegin;
   PetscTryMethod(ts, kSetHydroName, (TS, Hydro *), (ts, hydro));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FixMultirateClasses(TS ts, const std::vector<int> &cls, double H) {
+  PetscFunctionBegin;
+  PetscTryMethod(ts, kFixClassesName, (TS, const std::vector<int> *, double), (ts, &cls, H));
   PetscFunctionReturn(0);
 }
 

@@ -111,6 +111,13 @@ struct Problem::Impl {
   void RecordPositions(const PetscScalar *y);
   PetscErrorCode FreezeGeometry(const PetscScalar *y);
   PetscErrorCode EnsureGeometry(const PetscScalar *y);
+  // Whether F_I is affine in Y as the implicit stage solves see it: ImplicitPhysics::linear()
+  // holds for a fixed geometry, which the solves have only with -sph_implicit_geometry frozen or
+  // in a static medium. With the current geometry in a moving medium F_I depends on the
+  // positions through the pairs: a Newton predictor with other positions than the stage's makes
+  // one "linear" iteration evaluate F_I at the wrong geometry (a first-order error), so the
+  // solve must iterate.
+  bool ImplicitLinearInState() const;
   PetscErrorCode SetImplicitPart();
   PetscErrorCode SetSplits();
   PetscErrorCode SetFieldTolerances();

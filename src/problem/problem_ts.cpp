@@ -257,6 +257,11 @@ void Impl::RecordPositions(const PetscScalar *y) {
       geometry_positions[(size_t)a * L.dim + k] = y[(size_t)a * L.bs + L.r + k];
 }
 
+bool Impl::ImplicitLinearInState() const {
+  const HydroOptions &o = hydro.options();
+  return implicit.linear() && (o.static_medium || !o.implicit_geometry_current);
+}
+
 // The implicit physics takes the geometry of the hydro's evaluation at y.
 PetscErrorCode Impl::FreezeGeometry(const PetscScalar *y) {
   PetscFunctionBeginUser;
@@ -315,7 +320,7 @@ PetscErrorCode Impl::SetImplicitPart() {
     KSP ksp;
     PC pc;
     PetscCall(TSGetSNES(ts, &snes));
-    if (implicit.linear()) PetscCall(SNESSetType(snes, SNESKSPONLY));
+    if (ImplicitLinearInState()) PetscCall(SNESSetType(snes, SNESKSPONLY));
     PetscCall(SNESGetKSP(snes, &ksp));
     PetscCall(KSPSetType(ksp, KSPGMRES));
     PetscCall(KSPGetPC(ksp, &pc));
@@ -412,6 +417,14 @@ PetscErrorCode Impl::CompleteForType(TS t) {
     PetscCall(TSSetFunctionDomainError(t, leapfrog ? nullptr : StateInDomain));
   }
   PetscCall(SetImplicitPart());
+  {  // -ts_type mri chosen after SetUpTS: the implicit part's linearity, as SetUpTS gives arkode
+    PetscBool mri, given;
+    const char *prefix;
+    PetscCall(PetscObjectTypeCompare((PetscObject)t, "mri", &mri));
+    PetscCall(TSGetOptionsPrefix(t, &prefix));
+    PetscCall(PetscOptionsHasName(nullptr, prefix, "-arkode_implicit_linear", &given));
+    if (mri && !given) PetscCall(SetImplicitLinear(t, ImplicitLinearInState() ? PETSC_TRUE : PETSC_FALSE));
+  }
   {
     PetscBool newton;
     PetscCall(UsesNewton(t, &newton));
@@ -456,7 +469,7 @@ PetscErrorCode Problem::SetUpTS(TS ts, Vec Y) {
   if (!current) PetscCall(TSSetType(ts, TSARKODE));
   // Stiff physics on: the default arkode integrates it implicitly (-arkode_imex 0: explicitly).
   PetscCall(SetIMEX(ts, c.implicit.active() ? PETSC_TRUE : PETSC_FALSE));
-  PetscCall(SetImplicitLinear(ts, c.implicit.linear() ? PETSC_TRUE : PETSC_FALSE));
+  PetscCall(SetImplicitLinear(ts, c.ImplicitLinearInState() ? PETSC_TRUE : PETSC_FALSE));
   PetscCall(TSSetRHSFunction(ts, nullptr, FormRhs, &c));
   PetscCall(TSSetTime(ts, t0));
   PetscCall(TSSetMaxTime(ts, c.scene ? c.scene->EndTime() : t0 + 1));
