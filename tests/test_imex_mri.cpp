@@ -25,13 +25,14 @@ namespace {
 
 using Options = std::vector<std::pair<std::string, std::string>>;
 
-// 1-D periodic gas on [0, 1): n particles on a lattice, density 1, e = 1 + 3 exp(-((x-1/2)/w)^2)
-// (c twice the surroundings' in the hot region), velocity a sin(2 pi x); conductivity kappa, no
+// 1-D periodic gas on [0, 1): n particles on a lattice, density 1, e = 1 + hot exp(-((x-1/2)/w)^2)
+// (hot = 3: c twice the surroundings' in the hot region), velocity a sin(2 pi x); conductivity kappa, no
 // artificial viscosity or conductivity (a smooth right-hand side).
 struct Flow {
   PetscInt n = 128;
-  double amplitude = 0.05, width = 0.08, kappa = 0.01, T = 0.05;
+  double amplitude = 0.05, width = 0.08, hot = 3, kappa = 0.01, T = 0.05;
   bool static_medium = false;
+  bool frozen_geometry = false;  // -sph_implicit_geometry frozen
   double cfl = -1;  // -1: the default
 
   HydroOptions Physics() const {
@@ -42,6 +43,7 @@ struct Flow {
     o.conductivity = kappa;
     o.static_medium = static_medium ? PETSC_TRUE : PETSC_FALSE;
     if (cfl > 0) o.cfl = cfl;
+    o.implicit_geometry_current = !frozen_geometry;
     return o;
   }
 
@@ -61,7 +63,7 @@ struct Flow {
       s.parts.mass.push_back(1.0 / n);
       s.parts.id.push_back(a);
       s.velocity.insert(s.velocity.end(), {amplitude * std::sin(2 * M_PI * x), 0.0, 0.0});
-      s.energy.push_back(1 + 3 * std::exp(-std::pow((x - 0.5) / width, 2)));
+      s.energy.push_back(1 + hot * std::exp(-std::pow((x - 0.5) / width, 2)));
     }
     if (energy) *energy = s.energy;
     Problem problem(PETSC_COMM_SELF);
@@ -105,7 +107,7 @@ struct Flow {
     *nfast = 0;
     for (PetscInt a = 0; a < n; ++a) {
       const double x = (a + 0.5) / n;
-      *nfast += cls[a] = 3 * std::exp(-std::pow((x - 0.5) / width, 2)) > 1;
+      *nfast += cls[a] = hot * std::exp(-std::pow((x - 0.5) / width, 2)) > 1;
     }
     return cls;
   }
@@ -165,17 +167,95 @@ TEST(ImexMri, TwoFixedClassesConvergeAtTheCouplingsOrder) {
   }
 }
 
-TEST(ImexMri, DebugReference) {
+
+// Classes chosen at every slow step from the stable steps (a hot bump with c 5.6 times the
+// surroundings') agree with single-rate IMEX at tight tolerance, to the method's error at that
+// slow step. The Newton solves of the IMEX-MRI stages run at 1e-8: at 1e-10 they fail to
+// converge on this flow (e up to 31), and a fixed slow step cannot be retried shorter.
+TEST(ImexMri, ChosenClassesAgreeWithSingleRateImex) {
+  Flow run;  // the explicit test's flow (tests/test_multirate.cpp), conducting
+  run.hot = 30;
+  run.width = 0.04;
+  run.T = 0.01;
+  run.kappa = 0.05;
+  std::vector<double> reference;  // e up to 31: rtol 1e-12 is at the h solve's noise, 1e-10 is not
+  Options ref = kReference;
+  ref[2].second = ref[3].second = "1e-10";
+  ASSERT_EQ(run.Solve(ref, {}, 0, &reference), 0);
+  double diff[2];
+  const double cfl[2] = {0.3, 0.075};
+  for (int k = 0; k < 2; ++k) {
+    Flow r = run;
+    r.cfl = cfl[k];
+    std::vector<double> y;
+    MultirateStats st;
+    ASSERT_EQ(r.Solve({{"-ts_type", "mri"}, {"-ts_rtol", "1e-8"}, {"-ts_atol", "1e-8"}}, {}, 0,
+                      &y, nullptr, &st),
+              0);
+    diff[k] = MaxDiff(y, reference);
+    std::printf("CFL %.3f: %lld slow steps, %lld fast steps, mean fast class %.1f; max |y - y_IMEX| "
+                "%.3e\n", cfl[k], (long long)st.slow_steps, (long long)st.fast_steps,
+                st.slow_steps ? (double)st.fast_particle_steps / st.slow_steps : 0.0, diff[k]);
+    EXPECT_GT(st.fast_particle_steps, 0) << "two classes were used";
+  }
+  EXPECT_LT(diff[0], 5e-3);
+  EXPECT_LT(diff[1], 1e-4);
+  // A quarter of the steps: the difference falls at about the third order (4^3 = 64).
+  EXPECT_GT(diff[0] / diff[1], 30.0);
+}
+
+// Conduction is pairwise antisymmetric (sum_a m_a de_a/dt = 0 for F_I). In a static medium
+// (-sph_static: F_I alone moves e) with two fixed classes the total energy is kept to the
+// implicit solves' tolerance; on the moving gas the energy error is the time error of the
+// step and falls with H at the coupling's order.
+TEST(ImexMri, ConductionKeepsTheEnergy) {
+  {
+    Flow run;
+    run.static_medium = true;
+    run.kappa = 0.05;  // diffusion number chi H / h^2 of about 4 at H = T/8
+    PetscInt nfast;
+    const std::vector<int> cls = run.HotFast(&nfast);
+    std::vector<double> y, e0;
+    double dE;
+    MultirateStats st;
+    ASSERT_EQ(run.Solve({{"-ts_type", "mri"}}, cls, run.T / 8, &y, &dE, &st, &e0), 0);
+    double spread = 0;  // how far conduction moved e
+    for (PetscInt a = 0; a < run.n; ++a) spread = std::max(spread, std::fabs(y[a * 3 + 2] - e0[a]));
+    std::printf("static medium, kappa %.2f, 8 slow steps: |dE/E| = %.2e, max |e - e0| = %.3f, "
+                "%lld Newton and %lld Krylov iterations\n", run.kappa, std::fabs(dE), spread,
+                (long long)st.newton_iters, (long long)st.krylov_iters);
+    EXPECT_GT(spread, 0.1) << "conduction acted";
+    EXPECT_LT(std::fabs(dE), 1e-12);
+  }
   const Flow run;
-  std::vector<double> a, b, c;
-  Options lin = kReference, nonlin = kReference, loose = kReference;
-  lin.push_back({"-arkode_implicit_linear", "1"});
-  nonlin.push_back({"-arkode_implicit_linear", "0"});
-  ASSERT_EQ(run.Solve(lin, {}, 0, &a), 0);
-  ASSERT_EQ(run.Solve(nonlin, {}, 0, &b), 0);
-  loose.push_back({"-arkode_implicit_linear", "0"});
-  loose[2].second = "1e-10";
-  loose[3].second = "1e-10";
-  ASSERT_EQ(run.Solve(loose, {}, 0, &c), 0);
-  std::printf("linear vs nonlinear %.3e, nonlinear 1e-10 vs 1e-12 %.3e\n", MaxDiff(a, b), MaxDiff(b, c));
+  PetscInt nfast;
+  const std::vector<int> cls = run.HotFast(&nfast);
+  double dE[3];
+  for (int k = 0; k < 3; ++k) {
+    std::vector<double> y;
+    ASSERT_EQ(run.Solve({{"-ts_type", "mri"}, {"-ts_rtol", "1e-12"}, {"-ts_atol", "1e-12"}}, cls,
+                        run.T / (8 << k), &y, &dE[k]),
+              0);
+    std::printf("moving gas, H = T/%d: |dE/E| = %.3e\n", 8 << k, std::fabs(dE[k]));
+  }
+  EXPECT_LT(std::fabs(dE[2]), 1e-6);
+  EXPECT_GT(std::log2(std::fabs(dE[1] / dE[2])), 2.5) << "the energy error is the time error";
+}
+
+// What IMEX-MRI cannot do is refused with a message, not run wrongly.
+TEST(ImexMri, RefusesWhatCannotWork) {
+  const Flow run;
+  std::vector<double> y;
+  // The frozen geometry needs a full explicit evaluation per stage, which F on classes never makes.
+  Flow frozen = run;
+  frozen.frozen_geometry = true;
+  EXPECT_NE(frozen.Solve({{"-ts_type", "mri"}}, {}, 0, &y), 0);
+  // Couplings without both an explicit and an implicit part.
+  EXPECT_NE(run.Solve({{"-ts_type", "mri"}, {"-mr_imex_coupling", "ARKODE_MRI_GARK_ERK33a"}}, {}, 0, &y), 0);
+  EXPECT_NE(run.Solve({{"-ts_type", "mri"}, {"-mr_imex_coupling", "ARKODE_MRI_GARK_IRK21a"}}, {}, 0, &y), 0);
+  EXPECT_NE(run.Solve({{"-ts_type", "mri"}, {"-mr_imex_coupling", "NO_SUCH_TABLE"}}, {}, 0, &y), 0);
+  // MRIStep 6.4.1 has no setting for the nonlinear convergence failures.
+  EXPECT_NE(run.Solve({{"-ts_type", "mri"}, {"-arkode_max_conv_fails", "3"}}, {}, 0, &y), 0);
+  // And the same run without them works.
+  EXPECT_EQ(run.Solve({{"-ts_type", "mri"}}, {}, 0, &y), 0);
 }
