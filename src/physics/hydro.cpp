@@ -345,12 +345,18 @@ PetscErrorCode Hydro::Rhs(const double *y, double *f) {
   ++rhs_calls_;
   PetscCall(DensityPass(y));
   ParticleState(y);
-  for (PetscInt a = 0; a < n_; ++a)
-    PetscCheck(aux_.pressure[a] >= 0 && std::isfinite(aux_.pressure[a]), PETSC_COMM_SELF,
-               PETSC_ERR_FP,
-               "Particle %" PetscInt_FMT " has pressure %g (internal energy %g): the integration "
-               "has gone unstable or the input is bad",
-               a, aux_.pressure[a], energy_[a]);
+  {
+    int bad = 0;  // (a threaded test; the first bad particle is named below)
+#pragma omp parallel for schedule(static) if (n_ >= kMinParallel) reduction(max : bad)
+    for (PetscInt a = 0; a < n_; ++a)
+      if (!(aux_.pressure[a] >= 0 && std::isfinite(aux_.pressure[a]))) bad = 1;
+    for (PetscInt a = 0; bad && a < n_; ++a)
+      PetscCheck(aux_.pressure[a] >= 0 && std::isfinite(aux_.pressure[a]), PETSC_COMM_SELF,
+                 PETSC_ERR_FP,
+                 "Particle %" PetscInt_FMT " has pressure %g (internal energy %g): the integration "
+                 "has gone unstable or the input is bad",
+                 a, aux_.pressure[a], energy_[a]);
+  }
   PetscCall(PetscLogEventBegin(ev_force, 0, 0, 0, 0));
   if (opts_.static_medium) {  // no hydrodynamic forces: every derivative is zero
     std::fill(f, f + (size_t)n_ * layout_.bs, 0.0);
@@ -364,7 +370,12 @@ PetscErrorCode Hydro::Rhs(const double *y, double *f) {
   PetscCall(PetscLogEventEnd(ev_force, 0, 0, 0, 0));
   // Remember the state: a CFL query at the same Y reuses h and v_sig (bit-identical inputs give
   // bit-identical results, so this changes nothing but the cost).
-  std::copy(y, y + (size_t)n_ * layout_.bs, rhs_state_.begin());
+  {
+    const PetscInt len = n_ * layout_.bs;
+    double *to = rhs_state_.data();
+#pragma omp parallel for schedule(static) if (n_ >= kMinParallel)
+    for (PetscInt i = 0; i < len; ++i) to[i] = y[i];
+  }
   rhs_state_valid_ = true;
   PetscFunctionReturn(0);
 }
@@ -374,9 +385,26 @@ PetscErrorCode Hydro::CflTimeStep(const double *y, double *dt) {
   PetscCall(PetscLogEventBegin(ev_cfl, 0, 0, 0, 0));
   const int bs = layout_.bs;
   double dt_min = INFINITY;
-  if (rhs_state_valid_ && std::equal(y, y + (size_t)n_ * bs, rhs_state_.begin())) {
+  // (Threaded: the minimum is exact in any order.)
+  const bool par = n_ >= kMinParallel;
+  const double cfl = opts_.cfl;
+  const double *h = aux_.h.data(), *v_sig = aux_.v_sig.data();
+  auto limit = [&]() {
+#pragma omp parallel for schedule(static) if (par) reduction(min : dt_min)
+    for (PetscInt a = 0; a < n_; ++a) dt_min = std::min(dt_min, cfl * h[a] / v_sig[a]);
+  };
+  bool same = rhs_state_valid_;
+  if (same) {
+    int differ = 0;
+    const PetscInt len = n_ * bs;
+    const double *last = rhs_state_.data();
+#pragma omp parallel for schedule(static) if (par) reduction(max : differ)
+    for (PetscInt i = 0; i < len; ++i) differ |= !(y[i] == last[i]);
+    same = !differ;
+  }
+  if (same) {
     // F was just evaluated at this Y: its force pass has every v_sig already.
-    for (PetscInt a = 0; a < n_; ++a) dt_min = std::min(dt_min, opts_.cfl * aux_.h[a] / aux_.v_sig[a]);
+    limit();
     *dt = dt_min;
     PetscCall(PetscLogEventEnd(ev_cfl, 0, 0, 0, 0));
     PetscFunctionReturn(0);
@@ -384,7 +412,7 @@ PetscErrorCode Hydro::CflTimeStep(const double *y, double *dt) {
   PetscCall(DensityPass(y));
   ParticleState(y);
   PetscCall(SignalVelocities(y));
-  for (PetscInt a = 0; a < n_; ++a) dt_min = std::min(dt_min, opts_.cfl * aux_.h[a] / aux_.v_sig[a]);
+  limit();
   *dt = dt_min;
   PetscCall(PetscLogEventEnd(ev_cfl, 0, 0, 0, 0));
   PetscFunctionReturn(0);
