@@ -12,9 +12,13 @@
   3. 4 and 8 ranks, oversubscribed, at nL = 16: correctness only (energy and L1 errors against
      the one-rank run's; the speed of an oversubscribed run means nothing).
 
-Usage: bench/parallel.py [EXE] [--t=T] [--nl=NL] [--t3=T3] [--repeat=R]   (from the repository
-       root; T = 0.05 and NL = 32 by default: a short stretch of the tube's evolution, enough for
-       the per-F figures; T3 = 0.1 for part 3; R = 1 pairs of runs in part 1)
+  With --callgrind, only: the instructions (valgrind --tool=callgrind, every process, the
+     whole run) of 1 rank x 1 thread against 2 ranks x 1 thread at nL = NL: the extra work the
+     two ranks do, independent of the machine's load (slow: ~50x the run).
+
+Usage: bench/parallel.py [EXE] [--t=T] [--nl=NL] [--t3=T3] [--repeat=R] [--callgrind]   (from the
+       repository root; T = 0.05 and NL = 32 by default: a short stretch of the tube's evolution,
+       enough for the per-F figures; T3 = 0.1 for part 3; R = 1 pairs of runs in part 1)
 Figures, not a test: the machine may be shared, so read the ratios of one pair of runs (each
 pair back to back), their median over R pairs, and the CPU times; the load average is printed.
 """
@@ -110,6 +114,30 @@ def model(ranks, nl, box_len=(2.0, 0.5, 0.5)):
         total += area * particles_in_x(lo, hi, nl) - r["owned"]
     return total
 
+
+def instructions(ranks, nl, t):
+    """Instructions of every process of one run under callgrind (1 thread each), summed."""
+    out = tempfile.mkdtemp(prefix="sphark_parallel_cg_")
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    cmd = ["valgrind", "--tool=callgrind", "--callgrind-out-file=" + os.path.join(out, "cg.%p"),
+           EXE, "run", "-options_file", OPTS, "-scene_nl", str(nl), "-ts_max_time", str(t),
+           "-snapshot_dir", os.path.join(out, "snap"), "-sph_progress", "0"]
+    if ranks > 1:
+        cmd = ["mpiexec", "-n", str(ranks)] + cmd
+    p = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit("failed: %s\n%s" % (" ".join(cmd), p.stderr[-3000:]))
+    refs = [int(x.replace(",", "")) for x in re.findall(r"I\s+refs:\s+([\d,]+)", p.stderr)]
+    return sum(refs), len(refs)
+
+
+if "--callgrind" in sys.argv[1:]:
+    print("Sod 3-D, nL = %d, t in [0, %g] (%s): instructions under callgrind, 1 thread per rank" % (NL, T, EXE))
+    one, _ = instructions(1, NL, T)
+    two, procs = instructions(2, NL, T)
+    print("   1 rank : %.4g instructions" % one)
+    print("   2 ranks: %.4g instructions (%d processes), %.3f x the one rank's" % (two, procs, two / one))
+    sys.exit(0)
 
 print("Sod 3-D, nL = %d, t in [0, %g] (%s)" % (NL, T, EXE))
 REPEAT = int(opts.get("repeat", "1"))

@@ -149,19 +149,20 @@ class Hydro {
   //   GhostedDensity: skin test / lists over all local particles, h and rho of the owned ones
   //                   (with the continuity equation, of all: it reads rho from y);
   //   GhostedState:   once the ghosts' h, rho, Omega are in: lists re-covered if some h
-  //                   outgrew them, the equation of state of all and the switch of the owned;
+  //                   outgrew them, the equation of state of all and the switch factors of
+  //                   the owned;
   //   GhostedForces:  once the ghosts' switch factors are in: the derivatives of the owned
   //                   rows of f (other rows untouched), without the switches' rates;
   //   GhostedSwitches: once the ghosts' rows of f hold their owners' accelerations (read by
   //                   -sph_av_switch cullen-dehnen): d alpha/dt and d alpha_u/dt of the owned
   //                   rows (nothing without an evolving switch).
   PetscErrorCode GhostedDensity(const double *y, const PetscInt *owned, PetscInt k);
-  PetscErrorCode GhostedState(const double *y);
+  PetscErrorCode GhostedState(const double *y, const PetscInt *owned, PetscInt k);
   PetscErrorCode GhostedForces(const double *y, const PetscInt *owned, PetscInt k, double *f);
   PetscErrorCode GhostedSwitches(const double *y, const PetscInt *owned, PetscInt k, double *f);
-  // After GhostedState: v_sig of every local particle without the force pass (the CFL limit
+  // After GhostedState: v_sig of the owned particles without the force pass (the CFL limit
   // at a state F was not evaluated at).
-  PetscErrorCode GhostedSignalVelocities(const double *y) { return SignalVelocities(y); }
+  PetscErrorCode GhostedSignalVelocities(const double *y, const PetscInt *owned, PetscInt k);
   HydroAuxiliaries &ghosted_aux() { return aux_; }
   std::vector<double> &ghosted_switch() { return balsara_; }
   // Starting radii for the next list build (after a new local set): h per local particle.
@@ -225,7 +226,11 @@ class Hydro {
   // outgrew its list.
   PetscErrorCode DensityPassResult(bool *uncovered) const;
   void SpaceFillingOrder();
+  // ParticleState = EquationOfState (P, c, the pressure and kernel factors) then SwitchFactors
+  // (the Balsara factor, times alpha with the time-dependent switch), each over the pass set.
   void ParticleState(const double *y);
+  void EquationOfState(const double *y);
+  void SwitchFactors(const double *y);
   PetscErrorCode SignalVelocities(const double *y);
   void BuildPairLists() const;
   // The h solve of one particle (src/physics/hydro_smoothing_length.cpp) and the force pass
@@ -337,6 +342,25 @@ class Hydro {
   std::vector<ThreadWork> work_;
   std::vector<PetscInt> ghosted_order_;     // GhostedDensity: owned particles along the curve
   bool ghosted_uncovered_ = false;          // GhostedDensity: some owned h outgrew its list
+  // GhostedDensity stored the list distances of the owned particles in list_r_ (the passes
+  // over them read them while the lists stand; a rebuild or a new density pass forgets them).
+  bool ghosted_list_r_ = false;
+  // While alive, the per-particle and force passes run over the owned particles (pass_set_,
+  // force_set_) and read the list distances GhostedDensity stored, if it did.
+  struct OwnedPasses {
+    Hydro *hydro;
+    OwnedPasses(Hydro *h, const PetscInt *owned, PetscInt k) : hydro(h) {
+      h->pass_set_ = h->force_set_ = owned;
+      h->pass_n_ = h->force_n_ = k;
+      h->list_r_valid_ = h->ghosted_list_r_;
+    }
+    ~OwnedPasses() {
+      hydro->pass_set_ = hydro->force_set_ = nullptr;
+      hydro->list_r_valid_ = false;
+    }
+    OwnedPasses(const OwnedPasses &) = delete;
+    OwnedPasses &operator=(const OwnedPasses &) = delete;
+  };
 };
 
 }  // namespace sphark

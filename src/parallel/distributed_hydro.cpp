@@ -296,7 +296,7 @@ PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool force
     aux.rho[l] = recv3_[3 * (size_t)l + 1];
     aux.omega[l] = recv3_[3 * (size_t)l + 2];
   }
-  PetscErrorCode ierr = n_loc_ > 0 ? local_->GhostedState(y_loc_.data()) : 0;
+  PetscErrorCode ierr = n_loc_ > 0 ? local_->GhostedState(y_loc_.data(), owned_local_.data(), n_own_) : 0;
   PetscCall(Agree(ierr, "The equation of state"));
   if (opts_.av_switch != ViscositySwitch::kNone) {  // the ghosts' switch factors (x alpha)
     std::vector<double> &sw = local_->ghosted_switch();
@@ -365,7 +365,7 @@ PetscErrorCode DistributedHydro::CflTimeStep(const double *y, double *dt) {
   PetscCallMPI(MPI_Allreduce(&same, &all, 1, MPI_INT, MPI_MIN, comm_));
   if (!all) {  // the density pass and the signal velocities, no forces
     PetscCall(Evaluate(y, nullptr, false));
-    PetscErrorCode ierr = n_loc_ > 0 ? local_->GhostedSignalVelocities(y_loc_.data()) : 0;
+    PetscErrorCode ierr = n_loc_ > 0 ? local_->GhostedSignalVelocities(y_loc_.data(), owned_local_.data(), n_own_) : 0;
     PetscCall(Agree(ierr, "The signal velocities"));
     for (PetscInt i = 0; i < n_own_; ++i) v_sig_own_[i] = local_->ghosted_aux().v_sig[owned_local_[i]];
   }

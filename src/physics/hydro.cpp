@@ -192,7 +192,7 @@ PetscErrorCode Hydro::RebuildNeighbours(bool have_h) {
   // Nothing has moved since this build.
   std::fill(disp_.begin(), disp_.end(), 0.0);
   d_max_ = 0;
-  list_r_valid_ = false;
+  list_r_valid_ = ghosted_list_r_ = false;
   PetscCall(PetscLogEventEnd(ev_tree, 0, 0, 0, 0));
   PetscFunctionReturn(0);
 }

@@ -35,6 +35,11 @@ void Hydro::BindForcePass() {
 
 // Equation of state, pressure factors and the Balsara switch.
 void Hydro::ParticleState(const double *y) {
+  EquationOfState(y);
+  SwitchFactors(y);
+}
+
+void Hydro::EquationOfState(const double *y) {
   const int d = box_.dim, bs = layout_.bs;
   const bool ideal = opts_.eos == EquationOfState::kIdealGas;
   const PetscInt count = pass_count();
@@ -66,6 +71,10 @@ void Hydro::ParticleState(const double *y) {
       ac_coef_[a] = iact::ConductionCoefficient(y[(size_t)a * bs + layout_.alpha_u], opts_.ac_alpha_min,
                                                 opts_.ac_alpha_max);
   }
+}
+
+void Hydro::SwitchFactors(const double *y) {
+  const PetscInt count = pass_count();
   if (opts_.av_switch == ViscositySwitch::kNone) return;
   (this->*balsara_pass_)(y);
   // The time-dependent switch: alpha_ab = (alpha_a f_a + alpha_b f_b) / 2 (SPHENIX), alpha_a from
@@ -128,7 +137,8 @@ PetscErrorCode Hydro::SignalVelocities(const double *y) {
   {
     ThreadWork &w = work_[omp_get_thread_num()];
 #pragma omp for schedule(dynamic, 64)
-    for (PetscInt a = 0; a < n_; ++a) {
+    for (PetscInt i = 0; i < pass_count(); ++i) {
+      const PetscInt a = pass_particle(i);
       const PetscInt *list = verlet_.begin(a);
       const size_t len = verlet_.end(a) - list;
       double *r = Room(w.list_r, len);

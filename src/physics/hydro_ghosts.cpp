@@ -63,6 +63,9 @@ PetscErrorCode Hydro::GhostedDensity(const double *y, const PetscInt *owned, Pet
     for (PetscInt i = 0; i < n_; ++i)
       if (is_owned[order_[i]]) ghosted_order_.push_back(order_[i]);
     const PetscInt nchunks = (k + kGhostedChunk - 1) / kGhostedChunk;
+    // The owned particles' list distances, kept for the passes over them (Hydro::ListR).
+    if (list_r_.size() < (size_t)verlet_.entries()) list_r_.resize(verlet_.entries());
+    store_list_r_ = true;
 #pragma omp parallel if (par)
     {
       const int t = omp_get_thread_num();
@@ -77,26 +80,42 @@ PetscErrorCode Hydro::GhostedDensity(const double *y, const PetscInt *owned, Pet
         }
       }
     }
+    store_list_r_ = false;
   } else {
 #pragma omp parallel for schedule(static) if (n_ >= kMinParallelGhosted)
     for (PetscInt a = 0; a < n_; ++a) ContinuityDensity(y, a, omp_get_thread_num());
   }
   PetscCall(DensityPassResult(&ghosted_uncovered_));
+  ghosted_list_r_ = opts_.density == DensityMethod::kSummation && !ghosted_uncovered_;
   h_valid_ = true;
   PetscCall(PetscLogEventEnd(ev_density, 0, 0, 0, 0));
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode Hydro::GhostedState(const double *y) {
+PetscErrorCode Hydro::GhostedState(const double *y, const PetscInt *owned, PetscInt k) {
   PetscFunctionBeginUser;
   // The ghosts' h are their owners' now: lists that no longer cover some h are rebuilt (as
   // DensityPass does when an owned h outgrew its list).
   bool rebuild = ghosted_uncovered_;
   for (PetscInt a = 0; a < n_ && !rebuild; ++a)
     if (!(aux_.h[a] < verlet_.Coverage(a, disp_[a], d_max_))) rebuild = true;
-  if (rebuild) PetscCall(RebuildNeighbours(true));
+  if (rebuild) {
+    PetscCall(RebuildNeighbours(true));
+    ghosted_list_r_ = false;
+  }
   ghosted_uncovered_ = false;
-  ParticleState(y);
+  // The equation of state of every local particle (a ghost's P and c enter its pairs); the
+  // switch factors of the owned ones only (a ghost's come from its owner).
+  EquationOfState(y);
+  OwnedPasses passes(this, owned, k);
+  SwitchFactors(y);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Hydro::GhostedSignalVelocities(const double *y, const PetscInt *owned, PetscInt k) {
+  PetscFunctionBeginUser;
+  OwnedPasses passes(this, owned, k);
+  PetscCall(SignalVelocities(y));
   PetscFunctionReturn(0);
 }
 
@@ -118,12 +137,7 @@ PetscErrorCode Hydro::GhostedForces(const double *y, const PetscInt *owned, Pets
       aux_.v_sig[owned[i]] = 2 * aux_.sound_speed[owned[i]];
     }
   } else {
-    struct Restore {
-      const PetscInt **force;
-      ~Restore() { *force = nullptr; }
-    } restore{&force_set_};
-    force_set_ = owned;
-    force_n_ = k;
+    OwnedPasses passes(this, owned, k);
     (this->*force_)(y, f);
   }
   PetscCall(PetscLogEventEnd(ev_force, 0, 0, 0, 0));
@@ -135,12 +149,7 @@ PetscErrorCode Hydro::GhostedSwitches(const double *y, const PetscInt *owned, Pe
   PetscFunctionBeginUser;
   if (opts_.static_medium || !(layout_.HasAlpha() || layout_.HasAlphaU())) PetscFunctionReturn(0);
   PetscCall(PetscLogEventBegin(ev_force, 0, 0, 0, 0));
-  struct Restore {
-    const PetscInt **force;
-    ~Restore() { *force = nullptr; }
-  } restore{&force_set_};
-  force_set_ = owned;
-  force_n_ = k;
+  OwnedPasses passes(this, owned, k);
   if (layout_.HasAlpha()) (this->*switch_pass_)(y, f);
   if (layout_.HasAlphaU()) (this->*conduction_switch_pass_)(y, f);
   PetscCall(PetscLogEventEnd(ev_force, 0, 0, 0, 0));
