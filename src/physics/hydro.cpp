@@ -399,7 +399,8 @@ PetscErrorCode Hydro::CflTimeStep(const double *y, double *dt) {
     const PetscInt len = n_ * bs;
     const double *last = rhs_state_.data();
 #pragma omp parallel for schedule(static) if (par) reduction(max : differ)
-    for (PetscInt i = 0; i < len; ++i) differ |= !(y[i] == last[i]);
+    for (PetscInt i = 0; i < len; ++i)
+      if (!(y[i] == last[i])) differ = 1;  // (assigned, not or-ed: max starts its copies at INT_MIN)
     same = !differ;
   }
   if (same) {
