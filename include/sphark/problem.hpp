@@ -90,6 +90,15 @@ struct ProblemMonitorOptions {
                                   // from the start (0: the first and the last step only)
 };
 
+// The two-level split -ts_type mprk (PETSc's TSMPRK) runs with (fixed over a run): particles per
+// split, the method's step ratio, the step, and the rows of F computed so far.
+struct ProblemMprkSplit {
+  PetscInt slow = 0, buffer = 0, fast = 0;
+  int ratio = 0;
+  double dt = 0;
+  std::int64_t updates = 0;
+};
+
 class Problem {
  public:
   explicit Problem(MPI_Comm comm = PETSC_COMM_WORLD);
@@ -173,6 +182,10 @@ class Problem {
   // Prints the one-line summary of the implicit physics at Y (what is on, implicit or explicit
   // treatment, the diffusion number) after SetUpTS and TSSetFromOptions.
   PetscErrorCode PrintImplicitPhysics(Vec Y);
+  // -ts_type mprk: fixes the classes (cls[a] 1: fast, 0: slow; this rank's particles) instead of
+  // taking them from the stable steps at the start (before TSSetFromOptions); and the split used.
+  PetscErrorCode SetMprkClasses(const std::vector<int> &cls);
+  const ProblemMprkSplit &mprk_split() const;
   // On more than one rank: prints the decomposition and ghost statistics (DistributedHydro::View;
   // per_rank adds every rank's counts and box). Nothing on one rank. Collective.
   PetscErrorCode ViewParallel(bool per_rank) const;

@@ -2,7 +2,8 @@
 // side, no Jacobian matrix) can be integrated with, among the TS types PETSc 3.18 registers:
 //  - the types that need what sphark does not provide are refused with a message naming what
 //    they need and what to use instead, where PETSc would crash (alpha2, discgrad, mimex) or stop
-//    with an obscure error (mprk, irk, rosw, eimex);
+//    with an obscure error (irk, rosw, eimex); mprk gets its slow/fast splits from
+//    sphark::Problem (src/problem/problem_mprk.cpp);
 //  - glee and glle run at fixed CFL-limited steps (their adaptors none), where they work;
 //  - the implicit types that solve their stages with SNES (beuler, cn, theta, alpha, bdf, glle,
 //    pseudo) get a Jacobian-free Newton-Krylov solve by default: J v by differencing F (PETSc's
@@ -33,8 +34,6 @@ constexpr Refusal kRefused[] = {
                  "sphark does not provide: use basicsymplectic (leapfrog) or arkode"},
     {"mimex", "is PETSc's experimental minimal IMEX scheme, which needs an IFunction and IJacobian "
               "for the whole of y' = F: use arkimex (with implicit physics), bdf or arkode"},
-    {"mprk", "needs the right-hand side split into \"slow\" and \"fast\" parts "
-             "(TSRHSSplitSetIS), which sphark does not define: use rk or arkode"},
     {"irk", "builds its stage system as a MatKAIJ from an assembled AIJ Jacobian, which sphark "
             "does not form (its implicit types are matrix-free): use bdf, theta, cn or glle"},
     {"rosw", "(Rosenbrock-W) rejects every stage at every step size with the matrix-free "

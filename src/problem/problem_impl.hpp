@@ -97,6 +97,15 @@ struct Problem::Impl {
   Vec momentum_now = nullptr;              // the momentum split as the leapfrog updates it
   PetscInt momentum_step = -1;
   Rejection rejected;
+  // PETSc's TSMPRK (problem_mprk.cpp): the particles of the "slow", "slowbuffer" and "fast"
+  // splits (fixed over a run), their index sets, a full-length scratch F, the rows computed.
+  struct MprkSplit {
+    std::vector<int> given;          // SetMprkClasses (0 slow, 1 fast); empty: from the CFL steps
+    std::vector<PetscInt> rows[3];   // slow (no fast particle within two list hops), buffer, fast
+    IS is[3] = {nullptr, nullptr, nullptr};
+    std::vector<double> f;
+    ProblemMprkSplit info;
+  } mprk;
 
   // The monitor (SetMonitor).
   ProblemMonitorOptions monitor;
@@ -125,6 +134,10 @@ struct Problem::Impl {
   // -ts_type auto (problem_auto.cpp): the type from the stable steps at the state of the last
   // CFL evaluation, written back as -ts_type; *dt0 follows a changed CFL.
   PetscErrorCode ChooseTSType(TS ts, double *dt0);
+  // -ts_type mprk (problem_mprk.cpp): the slow/fast splits from the stable steps at Y (or the
+  // given classes), their right-hand sides, the fixed step. Refuses what it cannot run.
+  PetscErrorCode SetMprkSplits(TS ts);
+  PetscErrorCode MprkRhs(int split, Vec U, Vec F);
   // More than one rank: keeps this rank's particles (DecomposeByOrb) and sets up dist.
   PetscErrorCode Distribute();
 };

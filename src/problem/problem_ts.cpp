@@ -417,6 +417,7 @@ PetscErrorCode Impl::CompleteForType(TS t) {
     PetscCall(TSSetFunctionDomainError(t, leapfrog ? nullptr : StateInDomain));
   }
   PetscCall(SetImplicitPart());
+  PetscCall(SetMprkSplits(t));  // -ts_type mprk: the slow/fast splits (a no-op for other types)
   {  // -ts_type mri chosen after SetUpTS: the implicit part's linearity, as SetUpTS gives arkode
     PetscBool mri, given;
     const char *prefix;
@@ -445,6 +446,7 @@ PetscErrorCode Impl::FreeTSObjects() {
   PetscCall(VecDestroy(&full_rhs));
   PetscCall(ISDestroy(&is_position));
   PetscCall(ISDestroy(&is_momentum));
+  for (IS &is : mprk.is) PetscCall(ISDestroy(&is));
   PetscFunctionReturn(0);
 }
 
