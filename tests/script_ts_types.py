@@ -28,7 +28,7 @@ N = ["-scene_n", "198"]
 
 # Options a type needs here (documented in docs/integrators.md), and the types that must refuse.
 OPTIONS = {"euler": ["-sph_cfl", "0.1"]}  # first order: the CFL-limited step is too long
-REFUSED = {"alpha2", "discgrad", "mimex", "mprk", "irk", "rosw", "eimex"}
+REFUSED = {"alpha2", "discgrad", "mimex", "irk", "rosw", "eimex"}
 NEEDS_IMPLICIT_PHYSICS = {"arkimex"}
 
 with tempfile.TemporaryDirectory() as tmp:

@@ -26,7 +26,7 @@ using Options = std::vector<std::pair<std::string, std::string>>;
 // velocity a sin(2 pi x); no artificial viscosity or conductivity (a smooth right-hand side).
 struct Flow {
   PetscInt n = 128;
-  double amplitude = 0.05, width = 0.08, hot = 3, T = 0.05, kappa = 0;
+  double amplitude = 0.05, width = 0.08, hot = 3, T = 0.05, kappa = 0, center = 0.5;
 
   struct Result {
     std::vector<double> y;
@@ -47,7 +47,7 @@ struct Flow {
       s.parts.mass.push_back(1.0 / n);
       s.parts.id.push_back(a);
       s.velocity.insert(s.velocity.end(), {v, 0.0, 0.0});
-      s.energy.push_back(1 + hot * std::exp(-std::pow((x - 0.5) / width, 2)));
+      s.energy.push_back(1 + hot * std::exp(-std::pow((x - center) / width, 2)));
       mv += std::fabs(v) / n;
     }
     HydroOptions o;
@@ -93,7 +93,7 @@ struct Flow {
     *nfast = 0;
     for (PetscInt a = 0; a < n; ++a) {
       const double x = (a + 0.5) / n;
-      *nfast += cls[a] = hot * std::exp(-std::pow((x - 0.5) / width, 2)) > 1;
+      *nfast += cls[a] = hot * std::exp(-std::pow((x - center) / width, 2)) > 1;
     }
     return cls;
   }
@@ -144,4 +144,62 @@ TEST(Mprk, TwoFixedClassesConvergeAtTheMethodsOrder) {
       EXPECT_LT(order, m.order + 0.5) << m.type;
     }
   }
+}
+
+// Classes from the stable steps at the start (the hot bump of the MRI tests, c 5.6 times the
+// surroundings'), the step 2 or 3 times the smallest stable step and a quarter of it: the
+// difference from single rate falls with the step; momentum and energy are kept to the time
+// error (stated bounds, measured).
+TEST(Mprk, StableStepClassesAgreeWithSingleRate) {
+  Flow flow;
+  flow.hot = 30;
+  flow.width = 0.04;
+  flow.T = 0.01;
+  flow.center = 0.4;  // off the velocity wave's symmetry point: the momentum is not 0 by symmetry
+  Flow::Result ref;
+  ASSERT_EQ(flow.Solve(kReference, {}, &ref), 0);
+  for (const char *type : {"2a22", "p3"}) {
+    double diff[2];
+    double dt0 = 0;
+    std::vector<int> classes;
+    for (int k = 0; k < 2; ++k) {
+      Flow::Result r;
+      Options opts = {{"-ts_type", "mprk"}, {"-ts_mprk_type", type}};
+      char dt[32];
+      if (k) {
+        std::snprintf(dt, sizeof(dt), "%.17g", dt0 / 4);
+        opts.push_back({"-ts_dt", dt});
+      }
+      ASSERT_EQ(flow.Solve(opts, k ? classes : std::vector<int>(), &r), 0) << type;
+      if (!k) dt0 = r.split.dt, classes = r.split.classes;  // the same classes at dt / 4
+      diff[k] = MaxDiff(r.y, ref.y);
+      std::printf("mprk %s: dt %.3e (ratio %d): %" PetscInt_FMT " slow, %" PetscInt_FMT
+                  " buffer, %" PetscInt_FMT " fast; %lld updates (%.2f x N per step); "
+                  "max |y - y_DP5| %.3e, |dE/E| %.2e, |dp| / sum m|v| %.2e\n",
+                  type, r.split.dt, r.split.ratio, r.split.slow, r.split.buffer, r.split.fast,
+                  (long long)r.split.updates, r.split.updates * r.split.dt / flow.n / flow.T,
+                  diff[k], std::fabs(r.dE), r.dp);
+      EXPECT_GT(r.split.fast, 0);
+      EXPECT_LT(r.split.fast, flow.n / 2) << "the cold gas stays slow";
+      EXPECT_LT(std::fabs(r.dE), 1e-4);
+      EXPECT_LT(r.dp, 1e-3);
+    }
+    // At the CFL-limited step the methods are not yet in their asymptotic range (measured:
+    // 2a22 x10.8, p3 x20.8 for a quarter of the step); asserted: more than 1.5th order.
+    EXPECT_GT(diff[0] / diff[1], 8.0) << type;
+  }
+}
+
+// What TSMPRK cannot run here is refused with a message.
+TEST(Mprk, RefusesWhatCannotWork) {
+  const Flow flow;
+  Flow::Result r;
+  EXPECT_NE(flow.Solve({{"-ts_type", "mprk"}, {"-ts_mprk_type", "2a23"}}, {}, &r), 0) << "three partitions";
+  EXPECT_NE(flow.Solve({{"-ts_type", "mprk"}, {"-ts_dt", "0.01"}}, {}, &r), 0) << "fast substeps above the stable step";
+  Flow conducting = flow;
+  conducting.kappa = 0.01;
+  EXPECT_NE(conducting.Solve({{"-ts_type", "mprk"}}, {}, &r), 0) << "implicit physics";
+  std::vector<int> all_fast(flow.n, 1);
+  EXPECT_NE(flow.Solve({{"-ts_type", "mprk"}}, all_fast, &r), 0) << "no slow class";
+  EXPECT_EQ(flow.Solve({{"-ts_type", "mprk"}}, {}, &r), 0);
 }

@@ -97,6 +97,7 @@ struct ProblemMprkSplit {
   int ratio = 0;
   double dt = 0;
   std::int64_t updates = 0;
+  std::vector<int> classes;  // per particle: 1 fast, 0 slow
 };
 
 class Problem {

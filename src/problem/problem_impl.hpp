@@ -138,6 +138,9 @@ struct Problem::Impl {
   // given classes), their right-hand sides, the fixed step. Refuses what it cannot run.
   PetscErrorCode SetMprkSplits(TS ts);
   PetscErrorCode MprkRhs(int split, Vec U, Vec F);
+  // The step limit of TSMPRK from the stable steps of the last CFL evaluation: the slow rows'
+  // smallest, and ratio times the fast rows' smallest (their substeps).
+  PetscErrorCode MprkStepLimit(double *dt);
   // More than one rank: keeps this rank's particles (DecomposeByOrb) and sets up dist.
   PetscErrorCode Distribute();
 };

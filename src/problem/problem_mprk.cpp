@@ -185,9 +185,24 @@ PetscErrorCode Impl::SetMprkSplits(TS t) {
   mprk.info.ratio = ratio;
   mprk.info.dt = h;
   mprk.info.updates = n;  // the classification's full F
+  mprk.info.classes = cls;
   PetscCall(PetscInfo(t, "TSMPRK %s: %" PetscInt_FMT " slow, %" PetscInt_FMT " buffer, %" PetscInt_FMT
                       " fast particles, step %g (ratio %d)\n", type, mprk.info.slow,
                       mprk.info.buffer, mprk.info.fast, (double)h, ratio));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Impl::MprkStepLimit(double *dt) {
+  PetscFunctionBeginUser;
+  const auto &aux = hydro.last();
+  const double cfl = hydro.options().cfl;
+  double slow = PETSC_INFINITY, fast = PETSC_INFINITY;
+  for (int s = 0; s < 3; ++s)
+    for (PetscInt a : mprk.rows[s]) {
+      const double dt_a = cfl * aux.h[a] / aux.v_sig[a];
+      (s == 2 ? fast : slow) = std::min(s == 2 ? fast : slow, dt_a);
+    }
+  *dt = std::min(slow, mprk.info.ratio * fast);
   PetscFunctionReturn(0);
 }
 

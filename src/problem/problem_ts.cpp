@@ -210,6 +210,7 @@ PetscErrorCode CflLimit(TS, PetscReal, Vec Y, PetscReal *dt_max, void *ctx) {
     if (!ierr) ierr = c->ImplicitStabilityLimit(y, &dt_implicit);
     if (!ierr) dt = std::min(dt, dt_implicit);
   }
+  if (!ierr && c->mprk.info.ratio && c->completed_type == TSMPRK) ierr = c->MprkStepLimit(&dt);
   PetscCall(VecRestoreArrayRead(Y, &y));
   PetscCall(ierr);
   *dt_max = dt;
