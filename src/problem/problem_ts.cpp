@@ -210,6 +210,7 @@ PetscErrorCode CflLimit(TS, PetscReal, Vec Y, PetscReal *dt_max, void *ctx) {
     if (!ierr) ierr = c->ImplicitStabilityLimit(y, &dt_implicit);
     if (!ierr) dt = std::min(dt, dt_implicit);
   }
+  if (!ierr && c->mprk.info.ratio && c->completed_type == TSMPRK) ierr = c->MprkStepLimit(&dt);
   PetscCall(VecRestoreArrayRead(Y, &y));
   PetscCall(ierr);
   *dt_max = dt;
@@ -417,6 +418,7 @@ PetscErrorCode Impl::CompleteForType(TS t) {
     PetscCall(TSSetFunctionDomainError(t, leapfrog ? nullptr : StateInDomain));
   }
   PetscCall(SetImplicitPart());
+  PetscCall(SetMprkSplits(t));  // -ts_type mprk: the slow/fast splits (a no-op for other types)
   {  // -ts_type mri chosen after SetUpTS: the implicit part's linearity, as SetUpTS gives arkode
     PetscBool mri, given;
     const char *prefix;
@@ -445,6 +447,7 @@ PetscErrorCode Impl::FreeTSObjects() {
   PetscCall(VecDestroy(&full_rhs));
   PetscCall(ISDestroy(&is_position));
   PetscCall(ISDestroy(&is_momentum));
+  for (IS &is : mprk.is) PetscCall(ISDestroy(&is));
   PetscFunctionReturn(0);
 }
 
