@@ -118,7 +118,7 @@ METHODS = {"arkode (single rate)": ["-ts_type", "arkode", "-ts_rtol", "1e-6", "-
            # (docs/multirate.md, "The L1 target")
            "kdkbins conduction switch, CFL 0.2": ["-ts_type", "kdkbins", "-sph_cfl", "0.2",
                                                   "-sph_ac_switch", "sphenix"],
-           "options file (single rate)": []}
+           "options file (as shipped)": []}
 # The blob has no earlier measurement to repeat: the single-rate runs at the options file's own
 # settings (arkode at 1e-2, CFL 0.8) and at the tight reference (1e-6, CFL 0.3).
 CASE_METHODS = {"blob3d": {"arkode (options file)": ["-ts_type", "arkode"],

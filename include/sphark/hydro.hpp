@@ -317,6 +317,7 @@ class Hydro {
   std::vector<std::uint64_t> keys_;         // their Morton keys
   std::vector<double> rhs_state_;           // the Y of the last Rhs call (for CflTimeStep)
   bool rhs_state_valid_ = false;            // work arrays still describe rhs_state_
+  bool aux_state_valid_ = false;            // aux_ (h, rho, Omega, P, c) is that of rhs_state_
   // The list distances of the last full density pass, entry by entry of the Verlet lists: the
   // passes after it read them instead of computing them again (list_r_valid_ while the
   // positions and lists are the pass's). store_list_r_: the h solve writes them there.

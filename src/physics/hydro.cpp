@@ -24,6 +24,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <numeric>
 #include <type_traits>
 #include <utility>
@@ -154,7 +155,7 @@ PetscErrorCode Hydro::Setup(const HydroOptions &opts, const Box &box,
 void Hydro::ResetHistory() {
   verlet_.Invalidate();
   h_valid_ = false;
-  rhs_state_valid_ = false;
+  rhs_state_valid_ = aux_state_valid_ = false;
   pair_lists_valid_ = false;
   list_r_valid_ = false;
   step_move_ = 0;
@@ -173,20 +174,20 @@ PetscErrorCode Hydro::RebuildNeighbours(bool have_h) {
 #pragma omp parallel for schedule(static) if (n_ >= kMinParallel)
     for (PetscInt a = 0; a < n_; ++a) radius_[a] = factor * aux_.h[a];
   } else {
-    int failed = 0;
-#pragma omp parallel if (n_ >= kMinParallel) reduction(max : failed)
-    {
-      ThreadWork &w = work_[omp_get_thread_num()];
-      w.knn_index.resize(guess_k_);
-      w.knn_r2.resize(guess_k_);
-#pragma omp for schedule(dynamic, 64)
-      for (PetscInt a = 0; a < n_; ++a) {
-        if (verlet_.tree().KNearest(&xw_[3 * (size_t)a], guess_k_, w.knn_index.data(), w.knn_r2.data(), w.scratch)) failed = 1;
-        const double r = std::sqrt(w.knn_r2[guess_k_ - 1]);
-        radius_[a] = factor * (r > 0 ? r : 1e-6 * box_.len[0]);
-      }
+    // The k nearest of every particle in one tree-order sweep (KdTree::KNearestAll: each search
+    // bounded by the previous one's k-th distance): the same k-th distances, bit for bit, as one
+    // unbounded query per particle, in 27% fewer instructions on Sedov 3-D 32^3 (0.86 -> 0.63 G;
+    // docs/multirate.md, "The shipped options: wall time and set-up"). Not value-initialised:
+    // the search writes every entry.
+    const size_t k = (size_t)guess_k_;
+    std::unique_ptr<PetscInt[]> index(new PetscInt[(size_t)n_ * k]);
+    std::unique_ptr<double[]> r2(new double[(size_t)n_ * k]);
+    PetscCall(verlet_.tree().KNearestAll(guess_k_, index.get(), r2.get()));
+#pragma omp parallel for schedule(static) if (n_ >= kMinParallel)
+    for (PetscInt a = 0; a < n_; ++a) {
+      const double r = std::sqrt(r2[(size_t)a * k + k - 1]);
+      radius_[a] = factor * (r > 0 ? r : 1e-6 * box_.len[0]);
     }
-    PetscCheck(!failed, PETSC_COMM_SELF, PETSC_ERR_LIB, "The k-nearest-neighbour search failed");
   }
   PetscCall(verlet_.BuildLists(radius_.data()));
   // Nothing has moved since this build.
@@ -201,7 +202,7 @@ PetscErrorCode Hydro::RebuildNeighbours(bool have_h) {
 // cover the last h (the first half of every density pass, also of the active-subset one).
 PetscErrorCode Hydro::PrepareNeighbours(const double *y) {
   PetscFunctionBeginUser;
-  rhs_state_valid_ = false;  // the work arrays are about to describe another state
+  rhs_state_valid_ = aux_state_valid_ = false;  // the work arrays are about to describe another state
   pair_lists_valid_ = false;
   list_r_valid_ = false;
   ++geometry_count_;
@@ -329,8 +330,14 @@ PetscErrorCode Hydro::DensityPass(const double *y) {
 
 PetscErrorCode Hydro::Auxiliaries(const double *y, HydroAuxiliaries *aux) {
   PetscFunctionBeginUser;
-  PetscCall(DensityPass(y));
-  ParticleState(y);
+  // At the Y of the last F or CFL query (a run's first snapshot after the set-up's CFL limit)
+  // the density pass is done: bit-identical inputs, bit-identical auxiliaries.
+  if (!(aux_state_valid_ && std::equal(y, y + (size_t)n_ * layout_.bs, rhs_state_.begin()))) {
+    PetscCall(DensityPass(y));
+    ParticleState(y);
+    std::copy(y, y + (size_t)n_ * layout_.bs, rhs_state_.begin());
+    aux_state_valid_ = true;
+  }
   if (aux) *aux = aux_;
   PetscFunctionReturn(0);
 }
@@ -360,7 +367,7 @@ PetscErrorCode Hydro::Rhs(const double *y, double *f) {
   // Remember the state: a CFL query at the same Y reuses h and v_sig (bit-identical inputs give
   // bit-identical results, so this changes nothing but the cost).
   std::copy(y, y + (size_t)n_ * layout_.bs, rhs_state_.begin());
-  rhs_state_valid_ = true;
+  rhs_state_valid_ = aux_state_valid_ = true;
   PetscFunctionReturn(0);
 }
 
@@ -381,6 +388,8 @@ PetscErrorCode Hydro::CflTimeStep(const double *y, double *dt) {
   PetscCall(SignalVelocities(y));
   for (PetscInt a = 0; a < n_; ++a) dt_min = std::min(dt_min, opts_.cfl * aux_.h[a] / aux_.v_sig[a]);
   *dt = dt_min;
+  std::copy(y, y + (size_t)n_ * bs, rhs_state_.begin());  // its auxiliaries, for Auxiliaries at y
+  aux_state_valid_ = true;
   PetscCall(PetscLogEventEnd(ev_cfl, 0, 0, 0, 0));
   PetscFunctionReturn(0);
 }

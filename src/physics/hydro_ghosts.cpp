@@ -40,6 +40,7 @@ void Hydro::SetSmoothingLengthGuess(const std::vector<double> &h) {
   if ((PetscInt)h.size() != n_) return;
   std::copy(h.begin(), h.end(), aux_.h.begin());
   h_valid_ = n_ > 0;
+  aux_state_valid_ = false;
 }
 
 PetscErrorCode Hydro::GhostedDensity(const double *y, const PetscInt *owned, PetscInt k) {
