@@ -35,7 +35,8 @@ def one_run(exe, opts, threads, extra):
     if run.returncode != 0:
         sys.exit(f"thread_speedup: the run failed:\n{run.stderr[-2000:]}")
     own = re.search(r"wall time ([\d.]+) s", run.stdout)
-    nf = re.search(r"(\d+) F evaluations", run.stdout)
+    # The closing "Done:" line (the progress lines before it also count F, so far).
+    nf = re.search(r"^Done:.*?(\d+) F evaluations", run.stdout, re.M)
     l1 = re.findall(r"L1\(rho\) ([\d.eE+-]+)", run.stdout)
     return {"threads": threads, "load": load, "wall": wall,
             "own": float(own.group(1)) if own else float("nan"),
@@ -45,6 +46,9 @@ def one_run(exe, opts, threads, extra):
 
 def main():
     args = sys.argv[1:]
+    if args and args[0] in ("-h", "--help"):
+        print(__doc__)
+        return
     extra = []
     if "--" in args:
         extra = args[args.index("--") + 1:]
