@@ -7,8 +7,8 @@ else but the resolution and the snapshot folder):
   Sedov 3-D  n = 32, gamma 1.4  2 threads   L1(rho) over all particles, t = 0.05
   Sod 1-D    N = 900, 3600      1 thread    L1(rho) over |x - 1| < 0.5, t = 0.2
 and prints for each: whole-process wall time (measured here, start-up included), sphark's own
-wall time (its "Done" line), CPU time, F evaluations, particle evaluations (F x N), steps, L1, the
-energy error, and the ratios to SWIFT's wall time and work. Draws wall time against L1 with
+wall time (its "Done" line), CPU time, F evaluations, particle evaluations (F x N, or the
+particle updates that individual time steps count and print), steps, L1, the energy error, and the ratios to SWIFT's wall time and work. Draws wall time against L1 with
 SWIFT's points (time_to_solution.png) and writes time_to_solution.csv.
 
 Extra sphark options go after "--" and apply to every run (for example `-- -sph_eta 2.6`).
@@ -30,6 +30,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter  # noqa: E402
 
 argv = sys.argv[1:]
 extra = argv[argv.index("--") + 1:] if "--" in argv else []
@@ -86,19 +87,23 @@ def run(opts, res, threads, folder):
     line = [l for l in p.stdout.splitlines() if "exact solution:" in l][-1]
     errs = dict(re.findall(r"(\S+) ([-+0-9.eE]+)(?=\s|$)", line.split(":", 1)[1]))
     m = DONE.search(p.stdout)
-    return {"wall": wall, "own": float(m.group(5)), "cpu": after.ru_utime - before.ru_utime,
+    # Individual time steps (kdkbins, mri) print their own count of particle updates; an F
+    # there computes only the particles that are due, so F x N would overstate the work.
+    upd = re.search(r"(\d+) particle updates", p.stdout)
+    return {"updates": int(upd.group(1)) if upd else None,
+            "wall": wall, "own": float(m.group(5)), "cpu": after.ru_utime - before.ru_utime,
             "steps": int(m.group(1)), "F": int(m.group(3)), "energy": float(m.group(4).rstrip(",")),
             # Sedov's all-particle norm (SWIFT's), where the scene prints it.
             "L1": float(errs.get("L1(rho,all)", errs["L1(rho)"]))}
 
 
 rows = []
-print(f"{'case':16s} {'thr':>3s} {'wall':>7s} {'own':>7s} {'CPU':>7s} {'F':>5s} {'F x N':>9s} "
+print(f"{'case':16s} {'thr':>3s} {'wall':>7s} {'own':>7s} {'CPU':>7s} {'F':>5s} {'updates':>9s} "
       f"{'steps':>5s} {'L1(rho)':>8s} {'dE/E':>9s} {'us/part/F':>9s}  vs SWIFT", flush=True)
 with tempfile.TemporaryDirectory() as tmp:
     for name, opts, res, threads, n in CASES:
         r = run(opts, res, threads, os.path.join(tmp, "run"))
-        evals = r["F"] * n
+        evals = r["updates"] if r["updates"] is not None else r["F"] * n
         # Core time per particle per F: the CPU time of the whole process over F x N (start-up
         # and snapshots included, so an upper bound on F's own cost).
         us = 1e6 * r["cpu"] / evals
@@ -140,6 +145,15 @@ for ax, (title, prefix) in zip(axes[0], groups):
         if key.startswith(prefix) and ref["L1"]:
             ax.loglog([ref["L1"]], [ref["wall"]], "s", color="C3",
                       label="SWIFT 0.9 " + key.split()[-2] + " " + key.split()[-1])
+    # Narrow ranges on log axes: a margin of 1.5 either side, and plain labels at 1, 2, 3, 5.
+    xs = [r[9] for r in mine] + [ref["L1"] for k, ref in SWIFT.items() if k.startswith(prefix) and ref["L1"]]
+    ys = [r[3] for r in mine] + [ref["wall"] for k, ref in SWIFT.items() if k.startswith(prefix) and ref["L1"]]
+    ax.set_xlim(min(xs) / 1.5, max(xs) * 1.5)
+    ax.set_ylim(min(ys) / 1.5, max(ys) * 1.5)
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(LogLocator(base=10, subs=(1, 2, 3, 5)))
+        axis.set_major_formatter(FormatStrFormatter("%g"))
+        axis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("L1(rho) against the exact solution")
     ax.set_ylabel("whole-process wall time [s]")
     ax.set_title(title, fontsize=10)
