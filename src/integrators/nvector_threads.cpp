@@ -54,10 +54,11 @@ const PetscScalar *Read(N_Vector x) {
 }
 void Done(N_Vector x, const PetscScalar *p) { VecRestoreArrayRead(V(x), &p); }
 
-// z[i] = op(i) for every local i, threaded above kMinParallel.
+// z[i] = op(i) for every local i, threaded above kMinParallel (the compiler vectorises the
+// operations it can; a forced "simd" only made clang warn about the ones it cannot).
 template <class Op>
 void ForEach(PetscInt n, Op op) {
-#pragma omp parallel for simd schedule(static) if (n >= kMinParallel)
+#pragma omp parallel for schedule(static) if (n >= kMinParallel)
   for (PetscInt i = 0; i < n; ++i) op(i);
 }
 
