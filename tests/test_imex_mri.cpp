@@ -16,10 +16,14 @@
 #include <utility>
 #include <vector>
 
+#include "state_values.hpp"
 #include "sphark/multirate.hpp"
 #include "sphark/problem.hpp"
 
 using namespace sphark;
+
+using sphark_test::MaxDiff;
+using sphark_test::LocalValues;
 
 namespace {
 
@@ -115,12 +119,6 @@ struct Flow {
 
 const Options kReference = {{"-ts_type", "arkode"}, {"-arkode_ark_table", "ARK548L2SA"},
                             {"-ts_rtol", "1e-12"}, {"-ts_atol", "1e-12"}};
-
-double MaxDiff(const std::vector<double> &a, const std::vector<double> &b) {
-  double d = 0;
-  for (size_t i = 0; i < a.size(); ++i) d = std::max(d, std::fabs(a[i] - b[i]));
-  return d;
-}
 
 }  // namespace
 

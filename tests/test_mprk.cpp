@@ -14,9 +14,13 @@
 #include <utility>
 #include <vector>
 
+#include "state_values.hpp"
 #include "sphark/problem.hpp"
 
 using namespace sphark;
+
+using sphark_test::MaxDiff;
+using sphark_test::LocalValues;
 
 namespace {
 
@@ -101,12 +105,6 @@ struct Flow {
 
 const Options kReference = {{"-ts_type", "arkode"}, {"-arkode_erk_table", "ARKODE_DORMAND_PRINCE_7_4_5"},
                             {"-ts_rtol", "1e-13"}, {"-ts_atol", "1e-13"}};
-
-double MaxDiff(const std::vector<double> &a, const std::vector<double> &b) {
-  double d = 0;
-  for (size_t i = 0; i < a.size(); ++i) d = std::max(d, std::fabs(a[i] - b[i]));
-  return d;
-}
 
 }  // namespace
 

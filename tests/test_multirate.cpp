@@ -12,12 +12,16 @@
 #include <cstdio>
 #include <vector>
 
+#include "state_values.hpp"
 #include "sphark/hydro.hpp"
 #include "sphark/integrators.hpp"
 #include "sphark/multirate.hpp"
 #include "sphark/timebins.hpp"
 
 using namespace sphark;
+
+using sphark_test::MaxDiff;
+using sphark_test::LocalValues;
 
 namespace {
 
@@ -65,16 +69,6 @@ Vec MakeVec(const std::vector<double> &y) {
   return v;
 }
 
-std::vector<double> Values(Vec v) {
-  PetscInt n;
-  VecGetLocalSize(v, &n);
-  const double *p;
-  VecGetArrayRead(v, &p);
-  std::vector<double> out(p, p + n);
-  VecRestoreArrayRead(v, &p);
-  return out;
-}
-
 int FullRhs(realtype, N_Vector y, N_Vector f, void *ctx) {
   const double *py;
   double *pf;
@@ -105,15 +99,9 @@ std::vector<double> SingleRate(const Gas &g, const HydroOptions &o, double t, do
   ERKStepFree(&mem);
   N_VDestroy(y);
   SUNContext_Free(&ctx);
-  std::vector<double> out = Values(v);
+  std::vector<double> out = LocalValues(v);
   VecDestroy(&v);
   return out;
-}
-
-double MaxDiff(const std::vector<double> &a, const std::vector<double> &b) {
-  double d = 0;
-  for (size_t i = 0; i < a.size(); ++i) d = std::max(d, std::fabs(a[i] - b[i]));
-  return d;
 }
 
 }  // namespace
@@ -154,7 +142,7 @@ TEST(Multirate, TwoClassesConvergeAtTheCouplingsOrder) {
       std::printf("  H = T/%d: %lld fast steps, %lld slow and %lld fast evaluations\n", 8 << k,
                   (long long)mri.stats().fast_steps, (long long)mri.stats().slow_evals,
                   (long long)mri.stats().fast_evals);
-      err.push_back(MaxDiff(Values(v), reference));
+      err.push_back(MaxDiff(LocalValues(v), reference));
       VecDestroy(&v);
     }
     // Every refinement gains at least the order (the coarsest may gain more, before the
@@ -188,7 +176,7 @@ TEST(Multirate, ChosenClassesAgreeWithSingleRate) {
     ASSERT_EQ(mri.Setup(&hydro, mo, v, 0.0), 0);
     ASSERT_EQ(mri.Evolve(T), 0);
     const double nfast = (double)mri.stats().fast_particle_steps / mri.stats().slow_steps;
-    const double diff = MaxDiff(Values(v), reference);
+    const double diff = MaxDiff(LocalValues(v), reference);
     std::printf("cfl %.3f: %lld slow steps, on average %.1f of %d fast, %lld redone, "
                 "difference from single rate %.3e\n",
                 cfl, (long long)mri.stats().slow_steps, nfast, (int)g.mass.size(),
@@ -261,7 +249,7 @@ TEST(Multirate, NestedClassesConvergeAtTheCouplingsOrder) {
                   (long long)st.class_steps[2], (long long)st.class_evals[0],
                   (long long)st.class_evals[1], (long long)st.class_evals[2],
                   (long long)st.particle_updates, (long long)st.full_rhs_rows);
-      err.push_back(MaxDiff(Values(v), reference));
+      err.push_back(MaxDiff(LocalValues(v), reference));
       VecDestroy(&v);
     }
     for (size_t k = 0; k + 1 < err.size(); ++k) {
@@ -298,7 +286,7 @@ TEST(Multirate, NestedChosenClassesAgreeWithSingleRate) {
       ASSERT_EQ(mri.Step(T, &t), 0);
       most = std::max(most, mri.classes_in_use());
     }
-    const double diff = MaxDiff(Values(v), reference);
+    const double diff = MaxDiff(LocalValues(v), reference);
     const MultirateStats &st = mri.stats();
     std::printf("4 classes, cfl %.3f: %lld slow steps, up to %d classes in use, particles per "
                 "class per step %.1f %.1f %.1f %.1f, %lld redone, difference from single rate "
@@ -379,9 +367,9 @@ TEST(Multirate, LimiterWakesColdGasBeforeTheShock) {
       for (PetscInt a = 0; a < n; ++a)
         worst_all = std::max(worst_all, mri.particle_step(a) / mri.stable_steps()[a]);
       excess[run] = std::max(excess[run], mri.particle_step(watch) / mri.stable_steps()[watch]);
-      if (Values(v)[watch * g.layout.bs + g.layout.e] > 2 * e0) t_arrival = t;
+      if (LocalValues(v)[watch * g.layout.bs + g.layout.e] > 2 * e0) t_arrival = t;
     }
-    const std::vector<double> y = Values(v);
+    const std::vector<double> y = LocalValues(v);
     double p_scale = 0;  // sum_a m_a |v_a|
     for (PetscInt a = 0; a < n; ++a) p_scale += g.mass[a] * std::fabs(y[a * g.layout.bs + g.layout.v]);
     const double dE = Energy(g, y) / Energy(g, g.y) - 1, dp = Momentum(g, y) / p_scale;
@@ -445,7 +433,7 @@ TEST(Multirate, TSTypeMriStepsLikeTheLibrary) {
   ASSERT_EQ(TSGetStepNumber(ts, &steps), 0);
   EXPECT_EQ(t, T);
   EXPECT_EQ(steps, mri.stats().slow_steps);
-  EXPECT_EQ(Values(v1), Values(v2)) << "the same steps, bit for bit";
+  EXPECT_EQ(LocalValues(v1), LocalValues(v2)) << "the same steps, bit for bit";
   MultirateStats st;
   PetscBool is_mri;
   ASSERT_EQ(GetMultirateStats(ts, &st, &is_mri), 0);
@@ -476,7 +464,7 @@ TEST(TimeBins, KdkIsSecondOrderOnASmoothFlow) {
     double t = 0;
     while (!kdk.done()) ASSERT_EQ(kdk.Step(&t), 0);
     EXPECT_NEAR(t, T, 1e-14);
-    err.push_back(MaxDiff(Values(v), reference));
+    err.push_back(MaxDiff(LocalValues(v), reference));
     std::printf("KDK cfl %.2f: %lld ticks, %lld particle updates, error %.3e\n", cfl,
                 (long long)kdk.stats().ticks, (long long)kdk.stats().particle_updates, err.back());
     VecDestroy(&v);
@@ -508,7 +496,7 @@ TEST(TimeBins, LimiterAndWakeUpKeepTheBlastsEnergy) {
     ASSERT_EQ(kdk.Setup(&hydro, to, v, 0.0, T), 0);
     double t = 0;
     while (!kdk.done()) ASSERT_EQ(kdk.Step(&t), 0);
-    const std::vector<double> y = Values(v);
+    const std::vector<double> y = LocalValues(v);
     dE[with] = Energy(g, y) / Energy(g, g.y) - 1;
     updates[with] = kdk.stats().particle_updates;
     ticks[with] = kdk.stats().ticks;
