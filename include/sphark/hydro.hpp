@@ -162,6 +162,21 @@ class Hydro {
   PetscErrorCode GhostedState(const double *y, const PetscInt *owned, PetscInt k);
   PetscErrorCode GhostedForces(const double *y, const PetscInt *owned, PetscInt k, double *f);
   PetscErrorCode GhostedSwitches(const double *y, const PetscInt *owned, PetscInt k, double *f);
+  // F on an active subset with ghosts (src/physics/hydro_active_ghosts.cpp): the phases of
+  // RhsActive between the ghosts' exchanges.
+  //   GhostedActiveMarks:   skin test / lists at y; mark[l] = 1 for the active particles and
+  //                         the members of their lists (n values), 0 for the others;
+  //   GhostedActiveDensity: h and rho of the owned particles set[0..k) (marked on any rank),
+  //                         each Newton solve from its last h, the list distances stored;
+  //   GhostedActiveState:   once the ghosts' h, rho, Omega are in: if the lists of set (the
+  //                         marked particles) no longer cover their h, new lists and *rebuilt
+  //                         (the caller marks again); else the equation of state of set and the
+  //                         switch factors of owned (the solved ones).
+  // Then GhostedForces and GhostedSwitches over the active particles.
+  PetscErrorCode GhostedActiveMarks(const double *y, const PetscInt *active, PetscInt k, int *mark);
+  PetscErrorCode GhostedActiveDensity(const double *y, const PetscInt *set, PetscInt k);
+  PetscErrorCode GhostedActiveState(const double *y, const PetscInt *set, PetscInt nset,
+                                    const PetscInt *owned, PetscInt nowned, bool *rebuilt);
   // After GhostedState: v_sig of the owned particles without the force pass (the CFL limit
   // at a state F was not evaluated at).
   PetscErrorCode GhostedSignalVelocities(const double *y, const PetscInt *owned, PetscInt k);

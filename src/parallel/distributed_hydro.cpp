@@ -198,10 +198,11 @@ PetscErrorCode DistributedHydro::BuildPattern(const double *y, const std::vector
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool forces) {
+// The pattern valid at y: rebuilt when the layer may no longer hold every pair (below); *D the
+// largest displacement of any particle since the build (0 after a new build). Collective.
+PetscErrorCode DistributedHydro::EnsurePattern(const double *y, double *D_out) {
   PetscFunctionBeginUser;
   const int d = box_.dim, bs = layout_.bs;
-  last_valid_ = false;
   // The largest displacement since the build (unwrapped positions: an upper bound of the move
   // on the torus) and the smallest slack R_i - h_i of the last h, over all ranks.
   auto displacement = [&]() {
@@ -249,6 +250,16 @@ PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool force
     PetscCall(BuildPattern(y, radius));
     D = 0;
   }
+  *D_out = D;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool forces) {
+  PetscFunctionBeginUser;
+  const int d = box_.dim, bs = layout_.bs;
+  last_valid_ = false;
+  double D = 0;
+  PetscCall(EnsurePattern(y, &D));
   ++calls_;
   for (int attempt = 0;; ++attempt) {
     PetscCall(Broadcast(unit_state_, y, y_loc_.data()));
