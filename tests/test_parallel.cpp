@@ -34,6 +34,7 @@
 
 #include "sphark/distributed_hydro.hpp"
 #include "sphark/problem.hpp"
+#include "sphark/timebins.hpp"
 
 namespace {
 
@@ -301,6 +302,8 @@ struct Final {
   std::vector<double> x, v, e, alpha, alpha_u;  // alpha, alpha_u: the switches' (or empty)
   double speed = 0;  // the largest signal speed |v| + c
   PetscInt steps = 0;
+  PetscBool kdk = PETSC_FALSE;  // -ts_type kdkbins: its counters (summed over the ranks)
+  sphark::TimeBinStats bins;
 };
 
 // `sphark run -options_file options/SCENE.opts EXTRA` through a Problem on comm: the final
@@ -327,6 +330,7 @@ void Run(MPI_Comm comm, const std::string &scene, const std::string &extra, Fina
   ASSERT_EQ(TSSetFromOptions(ts), 0);
   ASSERT_EQ(TSSolve(ts, Y), 0);
   ASSERT_EQ(TSGetStepNumber(ts, &out->steps), 0);
+  ASSERT_EQ(sphark::GetTimeBinStats(ts, &out->bins, &out->kdk), 0);
   sphark::ProblemStateView view;
   ASSERT_EQ(problem.ViewState(Y, &view), 0);
   out->x = view.parts.x;
@@ -402,6 +406,19 @@ void CompareRuns(const std::string &scene, const std::string &extra, bool round_
       const Differences r = Compare(one, many);
       for (int i = 0; i < 5; ++i) EXPECT_LE(r.d[i], tol[i]) << scene << " " << names[i] << " on " << k << " ranks";
       EXPECT_EQ(one.steps, many.steps) << scene << " on " << k << " ranks";
+      // Individual time steps: the same active sets and levels (the same particle updates,
+      // wake-ups and steps begun per level; the h solves are the active ones' list members, a
+      // cost that depends on the lists' skin, so not compared).
+      EXPECT_EQ(one.kdk, many.kdk);
+      if (one.kdk && many.kdk) {
+        EXPECT_EQ(one.bins.particle_updates, many.bins.particle_updates) << scene << " on " << k << " ranks";
+        EXPECT_EQ(one.bins.woken, many.bins.woken) << scene << " on " << k << " ranks";
+        EXPECT_EQ(one.bins.per_level, many.bins.per_level) << scene << " on " << k << " ranks";
+        if (WorldRank() == 0)
+          std::printf("  run %-12s %d ranks, kdkbins: %lld particle updates, %lld wake-ups (one rank: %lld, %lld)\n",
+                      scene.c_str(), k, (long long)many.bins.particle_updates, (long long)many.bins.woken,
+                      (long long)one.bins.particle_updates, (long long)one.bins.woken);
+      }
       char switches[64] = "";
       if (!one.alpha.empty()) std::snprintf(switches, sizeof switches, ", alpha %.1e", r.d[3]);
       if (!one.alpha_u.empty())
@@ -442,6 +459,18 @@ TEST(Parallel, SwitchesSod3DIndependentOfRanks) {
 TEST(Parallel, ImexDiffusionIndependentOfRanks) { CompareRuns("diffusion1d", "-scene_n 200 -ts_max_time 0.05"); }
 TEST(Parallel, ImexShearWaveIndependentOfRanks) { CompareRuns("shearwave2d", "-scene_n 16 -ts_max_time 0.02"); }
 
+// Individual time steps (-ts_type kdkbins, F on an active subset with ghosts): Sedov 3-D as
+// shipped (-ts_type auto picks kdkbins at CFL 0.2 on every rank count; SPHENIX's conductivity
+// switch) and Sedov 2-D, explicitly, with and without SPHENIX's viscosity switch (its rate reads
+// the neighbours' accelerations of their last kick, exchanged with the ghosts).
+TEST(Parallel, KdkSedov3DIndependentOfRanks) { CompareRuns("sedov3d", "-scene_n 12 -ts_max_time 0.05"); }
+TEST(Parallel, KdkSedov2DIndependentOfRanks) {
+  CompareRuns("sedov2d", "-scene_n 32 -ts_max_time 0.02 -ts_type kdkbins -sph_cfl 0.2");
+}
+TEST(Parallel, KdkSwitchesSedov2DIndependentOfRanks) {
+  CompareRuns("sedov2d", "-scene_n 32 -ts_max_time 0.02 -ts_type kdkbins -sph_cfl 0.2 -sph_av_switch cullen-dehnen -sph_ac_switch sphenix");
+}
+
 // --- Migration ----------------------------------------------------------------------------
 
 // A periodic 1-D gas advected at about one box length per unit time (a sound wave on a uniform
@@ -449,8 +478,8 @@ TEST(Parallel, ImexShearWaveIndependentOfRanks) { CompareRuns("shearwave2d", "-s
 // twice. Between segments Problem::Migrate moves the particles to their new owners and
 // restarts the TS; the one-rank run restarts its TS at the same times (TSReset), so both take
 // the same steps.
-void Advect(MPI_Comm comm, std::vector<double> *final_v, std::vector<double> *final_x, int *min_changes,
-            int *migrations, double *conservation) {
+void Advect(MPI_Comm comm, const char *type, double cfl, std::vector<double> *final_v, std::vector<double> *final_x,
+            int *min_changes, int *migrations, double *conservation) {
   const int n = 120;
   sphark::HydroInitialState s;
   s.parts.box.dim = 1;
@@ -468,6 +497,7 @@ void Advect(MPI_Comm comm, std::vector<double> *final_v, std::vector<double> *fi
   }
   sphark::HydroOptions ho;
   ho.gamma = 5.0 / 3.0;
+  if (cfl > 0) ho.cfl = cfl;
   sphark::Problem problem(comm);
   ASSERT_EQ(problem.SetPhysics(ho), 0);
   ASSERT_EQ(problem.SetParticles(s), 0);
@@ -478,6 +508,7 @@ void Advect(MPI_Comm comm, std::vector<double> *final_v, std::vector<double> *fi
   ASSERT_EQ(TSCreate(comm, &ts), 0);
   ASSERT_EQ(TSSetType(ts, TSRK), 0);
   ASSERT_EQ(problem.SetUpTS(ts, Y), 0);
+  ASSERT_EQ(TSSetType(ts, type), 0);  // after SetUpTS, which registers sphark's types
   ASSERT_EQ(TSSetFromOptions(ts), 0);
   int size;
   MPI_Comm_size(comm, &size);
@@ -533,19 +564,21 @@ void Advect(MPI_Comm comm, std::vector<double> *final_v, std::vector<double> *fi
   VecDestroy(&Y);
 }
 
-TEST(Parallel, MigrationConservesAndMatchesOneRank) {
+// type: the TS type (kdkbins: a new time line in every segment, all bins synchronised at its
+// end, where the particles migrate), cfl its -sph_cfl (0: the default).
+void MigrationMatchesOneRank(const char *type, double cfl) {
   ASSERT_EQ(PetscOptionsClear(nullptr), 0);
   std::vector<double> v1, x1;
   int changes1, migrations1;
   double cons1;
-  Advect(PETSC_COMM_SELF, &v1, &x1, &changes1, &migrations1, &cons1);
+  Advect(PETSC_COMM_SELF, type, cfl, &v1, &x1, &changes1, &migrations1, &cons1);
   for (int k = 2; k <= WorldSize(); ++k) {
     MPI_Comm comm = FirstRanks(k);
     if (comm != MPI_COMM_NULL) {
       std::vector<double> v, x;
       int changes, migrations;
       double cons;
-      Advect(comm, &v, &x, &changes, &migrations, &cons);
+      Advect(comm, type, cfl, &v, &x, &changes, &migrations, &cons);
       bool sv, sx;
       const double dv = RelDiff(v1, v, &sv), dx = RelDiff(x1, x, &sx);
       EXPECT_LE(dv, 1e-12) << k << " ranks";
@@ -553,14 +586,17 @@ TEST(Parallel, MigrationConservesAndMatchesOneRank) {
       EXPECT_GE(changes, 2) << "every particle should change owner at least twice on " << k << " ranks";
       EXPECT_LE(cons, 1e-14) << "mass, momentum, energy across the migrations on " << k << " ranks";
       if (WorldRank() == 0)
-        std::printf("  advection %d ranks: %d migrations, each particle changed owner >= %d times, totals "
+        std::printf("  advection (%s) %d ranks: %d migrations, each particle changed owner >= %d times, totals "
                     "across migrations to %.1e, final x %.1e v %.1e from one rank%s\n",
-                    k, migrations, changes, cons, dx, dv, sv && sx ? " (bit for bit)" : "");
+                    type, k, migrations, changes, cons, dx, dv, sv && sx ? " (bit for bit)" : "");
       MPI_Comm_free(&comm);
     }
     MPI_Barrier(PETSC_COMM_WORLD);
   }
 }
+
+TEST(Parallel, MigrationConservesAndMatchesOneRank) { MigrationMatchesOneRank(TSRK, 0); }
+TEST(Parallel, KdkMigrationConservesAndMatchesOneRank) { MigrationMatchesOneRank("kdkbins", 0.25); }
 
 // What does not run on more than one rank yet says so (on every rank), and does not hang.
 TEST(Parallel, RefusesWhatIsNotDistributedYet) {
@@ -568,7 +604,7 @@ TEST(Parallel, RefusesWhatIsNotDistributedYet) {
   ASSERT_EQ(PetscOptionsClear(nullptr), 0);
   const std::string file = std::string(SPHARK_SOURCE_DIR) + "/options/sod1d.opts";
   ASSERT_EQ(PetscOptionsInsertFile(PETSC_COMM_SELF, nullptr, file.c_str(), PETSC_TRUE), 0);
-  ASSERT_EQ(PetscOptionsInsertString(nullptr, "-ts_type kdkbins"), 0);
+  ASSERT_EQ(PetscOptionsInsertString(nullptr, "-ts_type mri"), 0);
   sphark::Problem problem(PETSC_COMM_WORLD);
   ASSERT_EQ(problem.SetFromOptions(), 0);
   ASSERT_EQ(problem.SetPhysicsFromOptions(), 0);

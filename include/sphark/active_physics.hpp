@@ -4,14 +4,15 @@
 // reductions of the time-step limiter (Saitoh & Makino 2009, ApJ 697, L99) and the wake-up
 // (Durier & Dalla Vecchia 2012, MNRAS 419, 465).
 //
-// The neighbour relation of both reductions is the pair relation of F, r_ab < max(h_a, h_b)
-// (minimum image; h the kernel support), at the positions and h of the last RhsActive, and
-// every pair it is asked about has an active particle a: every b paired with an active a is
-// among the particles whose h that call solved (the members of a's list), so both h are fresh
-// and the relation is a function of the state, not of the history of the neighbour lists (a
-// Verlet list also holds particles within its skin, and the lists of ranks are rebuilt at other
-// times than one rank's). So the levels, and hence the active sets, do not depend on the rank
-// count (to the rounding of h at a level boundary).
+// The neighbour relation of the limiter is the pair relation of F, r_ab < max(h_a, h_b)
+// (minimum image; h the kernel support), that of the wake-up r_ab < max(1.3 h_a, h_b) (below),
+// at the positions and h of the last RhsActive, and every pair either is asked about has an
+// active particle a: every b with r_ab < h_b is among the particles whose h that call solved
+// (the members of a's list), so the h read are fresh and the relation is a function of the
+// state, not of the history of the neighbour lists (a Verlet list also holds particles within
+// its skin, and the lists of ranks are rebuilt at other times than one rank's). So the levels,
+// and hence the active sets, do not depend on the rank count (to the rounding of h and of the
+// distances at a threshold).
 //
 // One rank: HydroActivePhysics (src/integrators/active_physics.cpp) over Hydro::RhsActive and
 // its lists. More ranks: DistributedActivePhysics (include/sphark/distributed_hydro.hpp,
@@ -50,7 +51,8 @@ class ActivePhysics {
   // rank. The targets must have been active in the last RhsActive. Collective.
   virtual PetscErrorCode PartnerMax(const int *value, const PetscInt *targets, PetscInt k, int *out) = 0;
   // out[b] = max(out[b], value[a]) for every owned b and every source a (active in the last
-  // RhsActive, on any rank; sources[0..k) are this rank's, owned indices) paired with b, b != a.
+  // RhsActive, on any rank; sources[0..k) are this rank's, owned indices) with
+  // r_ab < max(kWakeReach h_a, h_b) (ForEachWakeable below), b != a.
   // value and out: one per owned particle; out is INT_MIN on entry except where set before.
   // touched gets every owned b whose out was INT_MIN and is not now, once each. Collective.
   virtual PetscErrorCode SpreadMax(const int *value, const PetscInt *sources, PetscInt k, int *out,
@@ -95,6 +97,28 @@ inline void ForEachPartner(const Hydro &hydro, PetscInt a, Fn &&fn) {
     if (b == a) continue;
     const double r = std::max(h[a], h[b]);
     if (box.distance2(&x[3 * (size_t)a], &x[3 * (size_t)b]) < r * r) fn(b);
+  }
+}
+
+// The wake-up's relation, wider than the pairs: r_ab < max(kWakeReach h_a, h_b) for a waking
+// particle a. With the pairs alone (r_ab < max(h_a, h_b), as SWIFT's limiter) Sedov 3-D at 32^3
+// (gamma 1.4, CFL 0.2) changed its energy by 1.11e-3; the particles just outside a's kernel
+// enter it within their long steps: waking them too (1.3 h_a) gives 8.7e-4 (docs/multirate.md).
+// The first part is a tree query (the lists do not cover 1.3 h everywhere), the second the
+// lists (b is among a's list members, whose h are fresh).
+inline constexpr double kWakeReach = 1.3;
+template <class Fn>
+inline void ForEachWakeable(const Hydro &hydro, PetscInt a, Fn &&fn) {
+  const double *x = hydro.wrapped_positions().data();
+  const std::vector<double> &h = hydro.last().h;
+  const Box &box = hydro.box();
+  const double reach = kWakeReach * h[a], reach2 = reach * reach;
+  hydro.ForEachWithin(a, reach, fn);
+  for (const PetscInt *pb = hydro.list_begin(a); pb != hydro.list_end(a); ++pb) {
+    const PetscInt b = *pb;
+    if (b == a) continue;
+    const double d2 = box.distance2(&x[3 * (size_t)a], &x[3 * (size_t)b]);
+    if (d2 >= reach2 && d2 < h[b] * h[b]) fn(b);
   }
 }
 

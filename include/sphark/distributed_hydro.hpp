@@ -166,6 +166,9 @@ class DistributedHydro {
   int dim() const { return box_.dim; }
   // A new -sph_cfl after Setup (-ts_type auto's multirate choice).
   void SetCfl(double cfl) { opts_.cfl = cfl; }
+  // The local sets hold every particle within reach x h of an owned one (1: the pairs of F;
+  // kdkbins: kWakeReach, the wake-up's relation, include/sphark/active_physics.hpp).
+  void SetReach(double reach) { reach_ = reach; }
 
   // After a migration (the owned set changed with Setup): the owned particles' last h, so the
   // first pattern is built around them.
@@ -218,6 +221,7 @@ class DistributedHydro {
   Box box_;
   StateLayout layout_;
   double factor_ = 1.3;  // R = factor h
+  double reach_ = 1;      // ... times reach (SetReach)
   double eta_ = 2.2;      // h = eta (m / rho)^(1/d)
   PetscInt n_own_ = 0, n_loc_ = 0;
   std::vector<double> mass_own_;

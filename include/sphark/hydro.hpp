@@ -141,6 +141,15 @@ class Hydro {
   // sorted by index), for the time-step limiter of individual steps without an O(N) pass.
   const PetscInt *list_begin(PetscInt a) const { return verlet_.begin(a); }
   const PetscInt *list_end(PetscInt a) const { return verlet_.end(a); }
+  // Calls fn(b) for every b != a with r_ab < radius at the positions of the last evaluation: a
+  // query of the lists' tree, not the lists (radius may exceed what the lists cover).
+  template <class Fn>
+  void ForEachWithin(PetscInt a, double radius, Fn &&fn) const {
+    const double r2 = radius * radius;
+    verlet_.ForEachNear(a, radius, d_max_, [&](PetscInt b) {
+      if (b != a && box_.distance2(&xw_[3 * (size_t)a], &xw_[3 * (size_t)b]) < r2) fn(b);
+    });
+  }
 
   // --- Distributed evaluation (src/parallel/distributed_hydro.cpp drives it) ---------------
   // The local particles [0, n) are this rank's owned particles and ghost copies of other

@@ -34,7 +34,7 @@ PetscErrorCode HydroActivePhysics::SpreadMax(const int *value, const PetscInt *s
   PetscFunctionBeginUser;
   for (PetscInt i = 0; i < k; ++i) {
     const PetscInt a = sources[i];
-    ForEachPartner(*hydro_, a, [&](PetscInt b) {
+    ForEachWakeable(*hydro_, a, [&](PetscInt b) {
       if (out[b] == INT_MIN && value[a] != INT_MIN) touched->push_back(b);
       out[b] = std::max(out[b], value[a]);
     });

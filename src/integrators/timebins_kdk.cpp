@@ -101,9 +101,16 @@ PetscErrorCode TimeBinKDK::NewSteps(const std::vector<PetscInt> &active) {
   // Limiter: no active particle more than delta levels slower than a neighbour, at the
   // neighbours' levels as they stand (the active ones' just set, the others' current).
   partner_.resize(k);
-  PetscCall(phys_->PartnerMax(level_.data(), active.data(), k, partner_.data()));
-  for (PetscInt i = 0; i < k; ++i)
-    if (partner_[i] != INT_MIN) level_[active[i]] = std::max(level_[active[i]], partner_[i] - delta);
+  for (int changed = 1; changed;) {
+    PetscCall(phys_->PartnerMax(level_.data(), active.data(), k, partner_.data()));
+    changed = 0;
+    for (PetscInt i = 0; i < k; ++i)
+      if (partner_[i] != INT_MIN && partner_[i] - delta > level_[active[i]]) {
+        level_[active[i]] = partner_[i] - delta;
+        changed = 1;
+      }
+    PetscCall(phys_->MaxOverRanks(&changed, 1));
+  }
   // The start of the time line: every particle on the finest level in use (-kdk_fine_start).
   // The levels of the initial state know nothing of the forces to come: next to a hot region the
   // limiter's cascade let each ring of cold particles take 4 times the step of the ring inside

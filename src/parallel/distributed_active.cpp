@@ -75,7 +75,7 @@ PetscErrorCode DistributedHydro::RhsActive(const double *y, const PetscInt *acti
       for (PetscInt i = 0; i < n_own_; ++i)
         if (mark_own_[i]) {
           const double h = aux.h[owned_local_[i]];
-          if (!(h + 2 * D * (1 + kRel) < radius0_[i] * (1 - kRel))) bad = 1;
+          if (!(reach_ * h + 2 * D * (1 + kRel) < radius0_[i] * (1 - kRel))) bad = 1;
         }
     int flags[2] = {ierr ? 1 : 0, bad}, any[2];
     PetscCallMPI(MPI_Allreduce(flags, any, 2, MPI_INT, MPI_MAX, comm_));
@@ -93,7 +93,7 @@ PetscErrorCode DistributedHydro::RhsActive(const double *y, const PetscInt *acti
       for (PetscInt i = 0; i < n_own_; ++i) {
         const double h = ierr ? 0 : (mark_own_[i] ? aux.h[owned_local_[i]] : h_own_[i]);
         radius[i] = std::max({any[0] ? 2 * radius0_[i] : 0.0, radius0_[i],
-                              std::isfinite(h) ? factor_ * (h + 2 * D) : 2 * radius0_[i]});
+                              std::isfinite(h) ? factor_ * (reach_ * h + 2 * D) : 2 * radius0_[i]});
       }
       PetscCall(BuildPattern(y, radius));
       D = 0;
@@ -197,7 +197,7 @@ PetscErrorCode DistributedHydro::SpreadMax(const int *value, const PetscInt *sou
   int_own_.assign(n_own_, INT_MIN);
   for (PetscInt i = 0; i < k; ++i) {
     const int v = value[sources[i]];
-    ForEachPartner(*local_, owned_local_[sources[i]], [&](PetscInt b) { int_loc_[b] = std::max(int_loc_[b], v); });
+    ForEachWakeable(*local_, owned_local_[sources[i]], [&](PetscInt b) { int_loc_[b] = std::max(int_loc_[b], v); });
   }
   PetscCall(PetscSFReduceBegin(sf_, MPI_INT, int_loc_.data(), int_own_.data(), MPI_MAX));
   PetscCall(PetscSFReduceEnd(sf_, MPI_INT, int_loc_.data(), int_own_.data(), MPI_MAX));

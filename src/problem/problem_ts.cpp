@@ -412,7 +412,12 @@ PetscErrorCode Impl::CompleteForType(TS t) {
                "-sph_implicit_jacobian coloring runs on one MPI rank only for now: use mf");
   }
   PetscCall(SetMultirateHydro(t, &hydro));  // -ts_type mri steps the physics itself
-  if (dist) PetscCall(SetTimeBinPhysics(t, dist_active.get()));  // kdkbins on the ranks
+  if (dist) {  // kdkbins on the ranks: its physics, and ghosts within the wake-up's reach
+    PetscBool kdk;
+    PetscCall(PetscObjectTypeCompare((PetscObject)t, "kdkbins", &kdk));
+    dist->SetReach(kdk ? kWakeReach : 1.0);
+    PetscCall(SetTimeBinPhysics(t, dist_active.get()));
+  }
   PetscCall(DefaultToLeapfrog(t));
   {  // PETSc 3.18's basicsymplectic hands its increment, not the state, to the domain check
     PetscBool leapfrog;
