@@ -18,8 +18,9 @@
 //     rank's as the explicit runs do.
 //   * SPHENIX's switches (the viscosity alpha of Cullen & Dehnen's form, the conductivity
 //     alpha_u) in F and in whole runs agree with one rank's as the rest of F does.
-//   * What does not run in parallel yet (-ts_type kdkbins, -sph_scheme iad) is refused with a
-//     message.
+//   * The IAD scheme (-sph_scheme iad, with -sph_av_reconstruct): F as above, and the shipped
+//     Gresho vortex and Kelvin-Helmholtz files' runs agree with one rank's as the rest do.
+//   * What does not run in parallel yet (-ts_type kdkbins) is refused with a message.
 #include <gtest/gtest.h>
 #include <petscts.h>
 
@@ -128,12 +129,15 @@ std::vector<double> Column(const std::vector<double> &f, int bs, int c) {
 // With the switches in the layout (WithSwitches): -sph_av_switch cullen-dehnen and
 // -sph_ac_switch sphenix, and their rates d alpha/dt, d alpha_u/dt compared column by column
 // (relative to each column's largest value) besides the whole of F.
-void CompareRhs(const Particles &p, const std::vector<int> &owner, MPI_Comm comm, const char *what) {
+// iad: -sph_scheme iad (1), with -sph_av_reconstruct (2).
+void CompareRhs(const Particles &p, const std::vector<int> &owner, MPI_Comm comm, const char *what, int iad = 0) {
   int rank, size;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &size);
   sphark::HydroOptions ho;
   ho.av_switch = sphark::ViscositySwitch::kBalsara;
+  if (iad > 0) ho.scheme = sphark::Scheme::kIad;
+  ho.av_reconstruct = iad > 1 ? PETSC_TRUE : PETSC_FALSE;
   if (p.layout.HasAlpha()) ho.av_switch = sphark::ViscositySwitch::kCullenDehnen;
   if (p.layout.HasAlphaU()) ho.ac_switch = sphark::ConductionSwitch::kSphenix;
   const int bs = p.layout.bs;
@@ -212,6 +216,7 @@ TEST(Parallel, RhsEqualsOneRank) {
           std::vector<int> owner(n);
           for (int a = 0; a < n; ++a) owner[a] = (int)(rng() % k);
           CompareRhs(p, owner, comm, (tag + ", random owners").c_str());
+          CompareRhs(p, owner, comm, (tag + ", random owners, IAD + rec.").c_str(), 2);
           // Along the curve, rank 0 owning nothing (a rank with no particles).
           std::vector<double> x(3 * (size_t)n, 0.0);
           for (int a = 0; a < n; ++a)
@@ -227,6 +232,9 @@ TEST(Parallel, RhsEqualsOneRank) {
           for (int a = 0; a < n; ++a) owner[a] = std::min(k - 1, (int)(p.y[(size_t)a * p.layout.bs] * k));
           CompareRhs(p, owner, comm, (tag + ", slabs across the wrap").c_str());
           CompareRhs(WithSwitches(p, 29 + dim), owner, comm, (tag + ", slabs, switches").c_str());
+          // The IAD scheme: the ghosts' matrices C_a (and velocity gradients) from their owners.
+          CompareRhs(p, owner, comm, (tag + ", slabs, IAD").c_str(), 1);
+          CompareRhs(WithSwitches(p, 31 + dim), owner, comm, (tag + ", slabs, IAD + rec., sw.").c_str(), 2);
         }
       MPI_Comm_free(&comm);
     }
@@ -442,6 +450,13 @@ TEST(Parallel, SwitchesSod3DIndependentOfRanks) {
 TEST(Parallel, ImexDiffusionIndependentOfRanks) { CompareRuns("diffusion1d", "-scene_n 200 -ts_max_time 0.05"); }
 TEST(Parallel, ImexShearWaveIndependentOfRanks) { CompareRuns("shearwave2d", "-scene_n 16 -ts_max_time 0.02"); }
 
+// The IAD scheme with the viscosity on reconstructed velocities: each ghost's matrix C_a and
+// velocity gradient come from its owner (a ghost's own gather set is cut at the layer's edge).
+// The shipped files options/gresho.opts (Wendland C4, ARKODE at 1e-2) and options/kh2d.opts
+// (quintic, Balsara, -ts_type auto choosing ARKODE at 1e-3), shortened.
+TEST(Parallel, IadGreshoIndependentOfRanks) { CompareRuns("gresho", "-scene_n 16 -ts_max_time 0.3"); }
+TEST(Parallel, IadKelvinHelmholtzIndependentOfRanks) { CompareRuns("kh2d", "-scene_n 16 -ts_max_time 0.2"); }
+
 // --- Migration ----------------------------------------------------------------------------
 
 // A periodic 1-D gas advected at about one box length per unit time (a sound wave on a uniform
@@ -586,16 +601,6 @@ TEST(Parallel, RefusesWhatIsNotDistributedYet) {
   EXPECT_NE(TSSetFromOptions(ts), 0);  // individual time steps (F on an active subset): one rank only
   TSDestroy(&ts);
   VecDestroy(&Y);
-  // The IAD scheme (its matrices are sums over a particle's neighbours): one rank only.
-  ASSERT_EQ(PetscOptionsClear(nullptr), 0);
-  ASSERT_EQ(PetscOptionsInsertFile(PETSC_COMM_SELF, nullptr, file.c_str(), PETSC_TRUE), 0);
-  ASSERT_EQ(PetscOptionsInsertString(nullptr, "-sph_scheme iad"), 0);
-  sphark::Problem iad(PETSC_COMM_WORLD);
-  ASSERT_EQ(iad.SetFromOptions(), 0);
-  ASSERT_EQ(iad.SetPhysicsFromOptions(), 0);
-  ASSERT_EQ(iad.SetScene(name), 0);
-  ASSERT_EQ(iad.SetParticlesFromScene(), 0);
-  EXPECT_NE(iad.SetUp(), 0);
   PetscOptionsClear(nullptr);
 }
 

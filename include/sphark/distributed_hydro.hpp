@@ -178,6 +178,8 @@ class DistributedHydro {
   PetscErrorCode View(bool per_rank) const;
 
  private:
+  // Values per ghost of the IAD exchange: C_a (9) and with -sph_av_reconstruct (grad v)_a (9).
+  int IadValues() const { return opts_.scheme == Scheme::kIad ? (opts_.av_reconstruct ? 18 : 9) : 0; }
   PetscErrorCode Evaluate(const double *y, double *f, bool forces);
   PetscErrorCode BuildPattern(const double *y, const std::vector<double> &radius);
   PetscErrorCode Broadcast(MPI_Datatype unit, const void *root, void *leaf);
@@ -201,6 +203,7 @@ class DistributedHydro {
   // The pattern.
   PetscSF sf_ = nullptr;
   MPI_Datatype unit_state_ = MPI_DATATYPE_NULL, unit3_ = MPI_DATATYPE_NULL;
+  MPI_Datatype unit_iad_ = MPI_DATATYPE_NULL;  // -sph_scheme iad: C_a (and (grad v)_a), 9 (18) values
   std::vector<PetscInt> owned_local_;   // local index of owned particle i
   std::vector<double> radius0_;         // R_i of the owned at the build
   std::vector<double> x0_;              // their unwrapped positions at the build (dim each)
@@ -213,7 +216,7 @@ class DistributedHydro {
   PetscInt calls_ = 0;          // evaluations since the build
   double move_per_call_ = 0;    // largest displacement per evaluation over the last pattern
   // Work arrays.
-  std::vector<double> y_loc_, f_loc_, send3_, recv3_, send1_, recv1_, f_scratch_;
+  std::vector<double> y_loc_, f_loc_, send3_, recv3_, send1_, recv1_, f_scratch_, send_iad_, recv_iad_;
   std::vector<double> last_y_;
   bool last_valid_ = false;
 };

@@ -153,13 +153,19 @@ class Hydro {
   //   GhostedState:   once the ghosts' h, rho, Omega are in: lists re-covered if some h
   //                   outgrew them, the equation of state of all and the switch factors of
   //                   the owned;
-  //   GhostedForces:  once the ghosts' switch factors are in: the derivatives of the owned
+  //   GhostedMatrices: once the ghosts' switch factors are in, -sph_scheme iad only (nothing
+  //                   otherwise): the IAD matrices C_a (and with -sph_av_reconstruct the
+  //                   velocity gradients) of the owned particles, the pressure and kernel
+  //                   factors of all; the caller then copies the ghosts' matrices (and
+  //                   gradients) from their owners (ghosted_iad_matrices(), _gradients());
+  //   GhostedForces:  once the ghosts' switch factors (and IAD matrices) are in: the derivatives of the owned
   //                   rows of f (other rows untouched), without the switches' rates;
   //   GhostedSwitches: once the ghosts' rows of f hold their owners' accelerations (read by
   //                   -sph_av_switch cullen-dehnen): d alpha/dt and d alpha_u/dt of the owned
   //                   rows (nothing without an evolving switch).
   PetscErrorCode GhostedDensity(const double *y, const PetscInt *owned, PetscInt k);
   PetscErrorCode GhostedState(const double *y, const PetscInt *owned, PetscInt k);
+  PetscErrorCode GhostedMatrices(const double *y, const PetscInt *owned, PetscInt k);
   PetscErrorCode GhostedForces(const double *y, const PetscInt *owned, PetscInt k, double *f);
   PetscErrorCode GhostedSwitches(const double *y, const PetscInt *owned, PetscInt k, double *f);
   // After GhostedState: v_sig of the owned particles without the force pass (the CFL limit
@@ -167,6 +173,10 @@ class Hydro {
   PetscErrorCode GhostedSignalVelocities(const double *y, const PetscInt *owned, PetscInt k);
   HydroAuxiliaries &ghosted_aux() { return aux_; }
   std::vector<double> &ghosted_switch() { return balsara_; }
+  // 9 values per local particle (a 3 x 3 matrix); empty without IAD (gradients: without
+  // -sph_av_reconstruct).
+  std::vector<double> &ghosted_iad_matrices() { return iad_c_; }
+  std::vector<double> &ghosted_iad_gradients() { return iad_grad_v_; }
   // Starting radii for the next list build (after a new local set): h per local particle.
   void SetSmoothingLengthGuess(const std::vector<double> &h);
 

@@ -45,6 +45,7 @@ DistributedHydro::~DistributedHydro() {
   (void)PetscSFDestroy(&sf_);
   if (unit_state_ != MPI_DATATYPE_NULL) MPI_Type_free(&unit_state_);
   if (unit3_ != MPI_DATATYPE_NULL) MPI_Type_free(&unit3_);
+  if (unit_iad_ != MPI_DATATYPE_NULL) MPI_Type_free(&unit_iad_);
 }
 
 PetscErrorCode DistributedHydro::Setup(MPI_Comm comm, Hydro *local, const HydroOptions &opts,
@@ -60,10 +61,6 @@ PetscErrorCode DistributedHydro::Setup(MPI_Comm comm, Hydro *local, const HydroO
   opts_ = opts;
   box_ = box;
   layout_ = layout;
-  // The IAD scheme's matrices C_a (and reconstructed gradients) are sums over each particle's
-  // neighbours, which a ghost's copy does not have: they would need one more exchange.
-  PetscCheck(opts.scheme != Scheme::kIad, comm, PETSC_ERR_SUP,
-             "-sph_scheme iad does not run on more than one MPI rank yet: use -sph_scheme classic, or one rank");
   factor_ = 1 + std::max(opts.neighbour_skin, 0.15);
   {
     Kernel kernel;
@@ -84,14 +81,19 @@ PetscErrorCode DistributedHydro::Setup(MPI_Comm comm, Hydro *local, const HydroO
     PetscCallMPI(MPI_Type_contiguous(3, MPI_DOUBLE, &unit3_));
     PetscCallMPI(MPI_Type_commit(&unit3_));
   }
+  if (unit_iad_ != MPI_DATATYPE_NULL) PetscCallMPI(MPI_Type_free(&unit_iad_));
+  if (opts.scheme == Scheme::kIad) {
+    PetscCallMPI(MPI_Type_contiguous(IadValues(), MPI_DOUBLE, &unit_iad_));
+    PetscCallMPI(MPI_Type_commit(&unit_iad_));
+  }
   PetscFunctionReturn(0);
 }
 
 double DistributedHydro::ghost_bytes_per_rhs() const {
-  // The state row, h rho Omega, the switch factor (Balsara's, or alpha times it), and with
-  // the time-dependent switch the acceleration (3 values).
+  // The state row, h rho Omega, the switch factor (Balsara's, or alpha times it), with the
+  // time-dependent switch the acceleration (3 values), with IAD the matrix (and gradient).
   const double per = 8.0 * (layout_.bs + 3 + (opts_.av_switch != ViscositySwitch::kNone ? 1 : 0) +
-                            (layout_.HasAlpha() ? 3 : 0));
+                            (layout_.HasAlpha() ? 3 : 0) + IadValues());
   return per * (double)ghosts();
 }
 
@@ -309,6 +311,29 @@ PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool force
   have_h_ = true;
   ++evaluations_;
   if (!forces) PetscFunctionReturn(0);
+  if (unit_iad_ != MPI_DATATYPE_NULL && !opts_.static_medium) {
+    // -sph_scheme iad: the owned particles' matrices C_a (sums over their gather sets, which a
+    // ghost's copy holds only in part) and reconstructed gradients, then the ghosts' from
+    // their owners.
+    ierr = n_loc_ > 0 ? local_->GhostedMatrices(y_loc_.data(), owned_local_.data(), n_own_) : 0;
+    PetscCall(Agree(ierr, "The IAD matrix pass"));
+    constexpr int kMat = 9;
+    const int nv = IadValues();
+    const bool grad = nv > kMat;
+    std::vector<double> &C = local_->ghosted_iad_matrices(), &G = local_->ghosted_iad_gradients();
+    send_iad_.resize((size_t)nv * n_own_);
+    recv_iad_.resize((size_t)nv * n_loc_);
+    for (PetscInt i = 0; i < n_own_; ++i) {
+      const size_t l = (size_t)owned_local_[i];
+      std::copy(&C[kMat * l], &C[kMat * (l + 1)], &send_iad_[(size_t)nv * i]);
+      if (grad) std::copy(&G[kMat * l], &G[kMat * (l + 1)], &send_iad_[(size_t)nv * i + kMat]);
+    }
+    PetscCall(Broadcast(unit_iad_, send_iad_.data(), recv_iad_.data()));
+    for (size_t l = 0; l < (size_t)n_loc_; ++l) {
+      std::copy(&recv_iad_[nv * l], &recv_iad_[nv * l + kMat], &C[kMat * l]);
+      if (grad) std::copy(&recv_iad_[nv * l + kMat], &recv_iad_[nv * (l + 1)], &G[kMat * l]);
+    }
+  }
   ierr = n_loc_ > 0 ? local_->GhostedForces(y_loc_.data(), owned_local_.data(), n_own_, f_loc_.data()) : 0;
   PetscCall(Agree(ierr, "The force pass"));
   if ((layout_.HasAlpha() || layout_.HasAlphaU()) && !opts_.static_medium) {

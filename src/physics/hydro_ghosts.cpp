@@ -12,6 +12,12 @@
 // owner's. The lists and the traversal are Hydro's own, so each sum runs over the same terms
 // in the same (global index) order as on one rank.
 //
+// The IAD scheme (-sph_scheme iad, src/physics/schemes/iad/; Garcia-Senz et al. 2012, A&A 538,
+// A9; Rosswog 2015, MNRAS 448, 3628) replaces grad W by C_a x_ab W, with C_a the inverse of a
+// sum over a's gather set, and with -sph_av_reconstruct reads (grad v)_b, another such sum:
+// GhostedMatrices computes both for the owned particles only (a ghost's gather set is cut at
+// the layer's edge), and the driver copies each ghost's from its owner before the force pass.
+//
 // The switches' rates (src/physics/hydro_switch.cpp, hydro_conduction_switch.cpp) run after the
 // force pass over the owned particles' gather sets. The viscosity switch's D_a = d(div v)_a/dt
 // (Cullen & Dehnen 2010, MNRAS 408, 669, section 3; src/physics/schemes/viscosity_switch.hpp)
@@ -117,6 +123,16 @@ PetscErrorCode Hydro::GhostedSignalVelocities(const double *y, const PetscInt *o
   PetscFunctionBeginUser;
   OwnedPasses passes(this, owned, k);
   PetscCall(SignalVelocities(y));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Hydro::GhostedMatrices(const double *y, const PetscInt *owned, PetscInt k) {
+  PetscFunctionBeginUser;
+  if (opts_.static_medium || !prepare_) PetscFunctionReturn(0);
+  PetscCall(PetscLogEventBegin(ev_force, 0, 0, 0, 0));
+  OwnedPasses passes(this, owned, k);
+  PetscCall((this->*prepare_)(y));
+  PetscCall(PetscLogEventEnd(ev_force, 0, 0, 0, 0));
   PetscFunctionReturn(0);
 }
 

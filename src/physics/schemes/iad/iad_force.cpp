@@ -32,11 +32,13 @@ void Hydro::IadForcePassT(const double *y, double *f) {
   const MinimumImage mi(box_);
   const Profile profile(kernel_);
   const double *xw = xw_.data();
-#pragma omp parallel if (n_ >= kMinParallelForces)
+  const PetscInt count = force_count();  // every particle, or a rank's owned ones
+#pragma omp parallel if (count >= kMinParallelForces)
   {
     ThreadWork &w = work_[omp_get_thread_num()];
 #pragma omp for schedule(dynamic, 64)
-    for (PetscInt a = 0; a < n_; ++a) {
+    for (PetscInt i = 0; i < count; ++i) {
+      const PetscInt a = force_particle(i);
       const PetscInt *list = verlet_.begin(a);
       const size_t len = verlet_.end(a) - list;
       double *r = Room(w.list_r, len);

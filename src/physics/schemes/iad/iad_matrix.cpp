@@ -6,8 +6,10 @@
 // (grad v)_a = [sum_b V_b (v_a - v_b) (x) x_ab W_ab(h_a)] C_a. Where tau_a is singular (fewer
 // gather neighbours than dimensions, or all on a line: a particle alone at an open edge), C_a is
 // the isotropic d / tr(tau_a) I instead: conservation is kept, linear exactness is lost at that
-// particle only. A run of another scheme never
-// calls it and allocates none of its arrays.
+// particle only. The matrices are computed for the particles of the force set (all, or a
+// rank's owned ones in a distributed evaluation, whose ghosts' matrices come from their owners:
+// src/parallel/distributed_hydro.cpp); the pressure and kernel factors, local arithmetic, for
+// every particle. A run of another scheme never calls it and allocates none of its arrays.
 #include <omp.h>
 
 #include <cmath>
@@ -30,11 +32,13 @@ PetscErrorCode Hydro::IadMatrixPassT(const double *y) {
   const MinimumImage mi(box_);
   const double *xw = xw_.data();
   const double sigma = kernel_.sigma();
-#pragma omp parallel if (n_ >= kMinParallelForces)
+  const PetscInt count = force_count();
+#pragma omp parallel if (count >= kMinParallelForces)
   {
     ThreadWork &w = work_[omp_get_thread_num()];
 #pragma omp for schedule(dynamic, 64)
-    for (PetscInt a = 0; a < n_; ++a) {
+    for (PetscInt i = 0; i < count; ++i) {
+      const PetscInt a = force_particle(i);
       const double *va = &y[(size_t)a * bs + lv];
       const PetscInt *list = verlet_.begin(a);
       const size_t len = verlet_.end(a) - list;
@@ -58,9 +62,12 @@ PetscErrorCode Hydro::IadMatrixPassT(const double *y) {
       double *C = &iad_c_[(size_t)a * iad::kMat];
       if (!iad::InvertMatrix<D>(tau, C)) iad::IsotropicInverse<D>(tau, C);
       if (reconstruct) iad::IadGradient<D>(B, C, &iad_grad_v_[(size_t)a * iad::kMat]);
+    }
+#pragma omp for schedule(static)
+    for (PetscInt a = 0; a < n_; ++a) {
       const double rho = aux_.rho[a];
       iad_pfac_[a] = aux_.pressure[a] / (rho * rho);
-      iad_wscale_[a] = ws;
+      iad_wscale_[a] = sigma * std::pow(inv_h_[a], D);  // as ws above
     }
   }
   PetscFunctionReturn(0);
