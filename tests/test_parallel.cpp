@@ -20,6 +20,8 @@
 //     alpha_u) in F and in whole runs agree with one rank's as the rest of F does.
 //   * The IAD scheme (-sph_scheme iad, with -sph_av_reconstruct): F as above, and the shipped
 //     Gresho vortex and Kelvin-Helmholtz files' runs agree with one rank's as the rest do.
+//   * The coloured Jacobian (-sph_implicit_jacobian coloring) on the distributed matrix: a
+//     backward-Euler run takes the one-rank Newton and linear iterations and ends where it ends.
 //   * What does not run in parallel yet (-ts_type kdkbins) is refused with a message.
 #include <gtest/gtest.h>
 #include <petscts.h>
@@ -309,6 +311,8 @@ struct Final {
   std::vector<double> x, v, e, alpha, alpha_u;  // alpha, alpha_u: the switches' (or empty)
   double speed = 0;  // the largest signal speed |v| + c
   PetscInt steps = 0;
+  PetscInt newton = 0, linear = 0;  // the TS's nonlinear (SNES) and linear (KSP) iterations
+  PetscInt colours = 0;             // the coloured Jacobian's colours (0 without it)
 };
 
 // `sphark run -options_file options/SCENE.opts EXTRA` through a Problem on comm: the final
@@ -335,6 +339,12 @@ void Run(MPI_Comm comm, const std::string &scene, const std::string &extra, Fina
   ASSERT_EQ(TSSetFromOptions(ts), 0);
   ASSERT_EQ(TSSolve(ts, Y), 0);
   ASSERT_EQ(TSGetStepNumber(ts, &out->steps), 0);
+  ASSERT_EQ(TSGetSNESIterations(ts, &out->newton), 0);
+  ASSERT_EQ(TSGetKSPIterations(ts, &out->linear), 0);
+  {
+    PetscInt evaluations, rebuilds;
+    problem.ColouringStats(&evaluations, &out->colours, &rebuilds);
+  }
   sphark::ProblemStateView view;
   ASSERT_EQ(problem.ViewState(Y, &view), 0);
   out->x = view.parts.x;
@@ -386,7 +396,7 @@ Differences Compare(const Final &a, const Final &b) {
 // (its local target alpha_max S / (c^2 + S) has the slope alpha_max / c^2 at small S, large in
 // a cold gas, and a jump at div v = 0).
 void CompareRuns(const std::string &scene, const std::string &extra, bool round_off_limited = false,
-                 double alpha_tol = 1e-12) {
+                 double alpha_tol = 1e-12, bool iterations = false) {
   Final one;
   Run(PETSC_COMM_SELF, scene, extra, &one);
   double tol[5] = {1e-12, 1e-12, 1e-12, alpha_tol, 1e-12};
@@ -410,10 +420,21 @@ void CompareRuns(const std::string &scene, const std::string &extra, bool round_
       const Differences r = Compare(one, many);
       for (int i = 0; i < 5; ++i) EXPECT_LE(r.d[i], tol[i]) << scene << " " << names[i] << " on " << k << " ranks";
       EXPECT_EQ(one.steps, many.steps) << scene << " on " << k << " ranks";
+      if (iterations) {  // the same Newton and linear iterations (PC and Jacobian as one rank's)
+        EXPECT_EQ(one.newton, many.newton) << scene << " Newton iterations on " << k << " ranks";
+        EXPECT_EQ(one.linear, many.linear) << scene << " linear iterations on " << k << " ranks";
+      }
       char switches[64] = "";
       if (!one.alpha.empty()) std::snprintf(switches, sizeof switches, ", alpha %.1e", r.d[3]);
       if (!one.alpha_u.empty())
         std::snprintf(switches + std::strlen(switches), sizeof switches - std::strlen(switches), ", alpha_u %.1e", r.d[4]);
+      if (one.newton > 0)
+        std::snprintf(switches + std::strlen(switches), sizeof switches - std::strlen(switches),
+                      ", %lld/%lld Newton, %lld/%lld linear its", (long long)many.newton, (long long)one.newton,
+                      (long long)many.linear, (long long)one.linear);
+      if (one.colours > 0)
+        std::snprintf(switches + std::strlen(switches), sizeof switches - std::strlen(switches), ", %lld/%lld colours",
+                      (long long)many.colours, (long long)one.colours);
       if (WorldRank() == 0)
         std::printf("  run %-12s %d ranks, %lld steps: max rel. difference x %.1e, v/(|v|+c) %.1e, e %.1e%s%s\n",
                     scene.c_str(), k, (long long)many.steps, r.d[0], r.d[1], r.d[2], switches,
@@ -456,6 +477,14 @@ TEST(Parallel, ImexShearWaveIndependentOfRanks) { CompareRuns("shearwave2d", "-s
 // (quintic, Balsara, -ts_type auto choosing ARKODE at 1e-3), shortened.
 TEST(Parallel, IadGreshoIndependentOfRanks) { CompareRuns("gresho", "-scene_n 16 -ts_max_time 0.3"); }
 TEST(Parallel, IadKelvinHelmholtzIndependentOfRanks) { CompareRuns("kh2d", "-scene_n 16 -ts_max_time 0.2"); }
+
+// The coloured finite-difference Jacobian (-sph_implicit_jacobian coloring) of a fully implicit
+// type on the distributed matrix: backward Euler on Sod 1-D, GMRES with a Jacobi PC (ILU, the
+// one-rank default, is block Jacobi ILU on several ranks: another preconditioner).
+TEST(Parallel, ColouredJacobianIndependentOfRanks) {
+  CompareRuns("sod1d", "-scene_n 198 -ts_type beuler -ts_max_time 0.02 -sph_implicit_jacobian coloring -pc_type jacobi",
+              false, 1e-12, true);
+}
 
 // --- Migration ----------------------------------------------------------------------------
 

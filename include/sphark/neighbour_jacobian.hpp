@@ -8,12 +8,20 @@
 // distance-2) and differenced (MatFDColoring: Curtis, Powell & Reid 1974, IMA J. Appl. Math. 13,
 // 117; one F evaluation per colour). The pattern, colouring and matrix are rebuilt whenever the
 // neighbour lists change.
+//
+// On several MPI ranks (a DistributedHydro) the matrix is MPIAIJ with the owned particles' rows
+// and columns in the state Vec's global numbering: each owned row's one-hop set (its gather and
+// scatter lists, complete for an owned particle over the local set) in that numbering, the
+// two-hop pattern as the structure of the product A A of that one-hop matrix (MatMatMult: the
+// rows of neighbours owned elsewhere come from their owners), the colouring PETSc's parallel
+// greedy distance-2 one (MATCOLORINGGREEDY; one rank keeps the smallest-last MATCOLORINGSL).
 #pragma once
 
 #include <petscts.h>
 
 #include <vector>
 
+#include "sphark/distributed_hydro.hpp"
 #include "sphark/hydro.hpp"
 
 namespace sphark {
@@ -23,7 +31,11 @@ class NeighbourJacobian {
   ~NeighbourJacobian();
   // Sets ts's RHS Jacobian to this matrix, evaluated by colouring at each Jacobian request; F is
   // the TS's RHS function and `hydro` the right-hand side whose neighbour lists give the pattern.
-  PetscErrorCode Attach(TS ts, Hydro *hydro);
+  // dist: the distributed right-hand side on more than one rank (hydro its local Hydro), with
+  // local_rows the rows of the state Vec this rank owns; null on one rank. Attach again after
+  // the owners change (a migration): the old matrix is dropped.
+  PetscErrorCode Attach(TS ts, Hydro *hydro, DistributedHydro *dist = nullptr, PetscInt local_rows = -1);
+  bool attached() const { return matrix_ != nullptr; }
 
   PetscInt colours() const { return colours_; }       // of the last colouring
   PetscInt rebuilds() const { return rebuilds_; }     // pattern rebuilds so far
@@ -32,12 +44,17 @@ class NeighbourJacobian {
  private:
   static PetscErrorCode Evaluate(TS ts, PetscReal t, Vec Y, Mat A, Mat B, void *ctx);
   static PetscErrorCode Function(void *ts, Vec x, Vec f, void *ctx);
+  // The two-hop pattern of this rank's particle rows, columns in the Vec's particle numbering.
   PetscErrorCode Pattern(const double *y, std::vector<PetscInt> *offset,
                          std::vector<PetscInt> *column);
+  PetscErrorCode DistributedPattern(const double *y, std::vector<PetscInt> *offset,
+                                    std::vector<PetscInt> *column);
   PetscErrorCode Rebuild(Mat B, const std::vector<PetscInt> &offset,
                          const std::vector<PetscInt> &column);
 
   Hydro *hydro_ = nullptr;
+  DistributedHydro *dist_ = nullptr;
+  PetscInt first_ = 0;  // this rank's first particle in the Vec's numbering
   TS ts_ = nullptr;
   Mat matrix_ = nullptr;
   MatFDColoring coloring_ = nullptr;

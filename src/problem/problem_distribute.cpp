@@ -186,6 +186,8 @@ PetscErrorCode Problem::Migrate(TS ts, Vec *Y, const MigrateOptions &o, PetscBoo
   PetscCall(TSSetStepNumber(ts, step));
   PetscCall(c.SetSplits());
   PetscCall(c.SetFieldTolerances());
+  if (c.coloured_jacobian.attached())  // its rows are the new owned particles'
+    PetscCall(c.coloured_jacobian.Attach(ts, &c.hydro, c.dist.get(), m * bs));
   ++c.migrations;
   if (migrated) *migrated = PETSC_TRUE;
   PetscCall(PetscLogEventEnd(c.ev_migrate, 0, 0, 0, 0));

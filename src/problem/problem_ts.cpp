@@ -407,8 +407,6 @@ PetscErrorCode Impl::CompleteForType(TS t) {
                "-ts_type %s (F on an active subset) runs on one MPI rank only for now: use a "
                "single-rate type (arkode, cvode, rk, ...) or one rank",
                type);
-    PetscCheck(implicit_jacobian != 1, comm, PETSC_ERR_SUP,
-               "-sph_implicit_jacobian coloring runs on one MPI rank only for now: use mf");
   }
   PetscCall(SetMultirateHydro(t, &hydro));  // -ts_type mri steps the physics itself
   PetscCall(DefaultToLeapfrog(t));
@@ -430,7 +428,9 @@ PetscErrorCode Impl::CompleteForType(TS t) {
   {
     PetscBool newton;
     PetscCall(UsesNewton(t, &newton));
-    if (newton && implicit_jacobian == 1) PetscCall(coloured_jacobian.Attach(t, &hydro));
+    PetscInt rows = 0;
+    if (dist) PetscCall(VecGetLocalSize(templ, &rows));
+    if (newton && implicit_jacobian == 1) PetscCall(coloured_jacobian.Attach(t, &hydro, dist.get(), rows));
     else PetscCall(DefaultMatrixFreeNewton(t));
   }
   PetscCall(SetFieldTolerances());
