@@ -408,8 +408,6 @@ PetscErrorCode Impl::CompleteForType(TS t) {
                "-ts_type %s (F on an active subset) runs on one MPI rank only for now: use a "
                "single-rate type (arkode, cvode, rk, ...) or one rank",
                type);
-    PetscCheck(implicit_jacobian != 1, comm, PETSC_ERR_SUP,
-               "-sph_implicit_jacobian coloring runs on one MPI rank only for now: use mf");
   }
   PetscCall(SetMultirateHydro(t, &hydro));  // -ts_type mri steps the physics itself
   if (dist) {  // kdkbins on the ranks: its physics, and ghosts within the wake-up's reach
@@ -437,7 +435,9 @@ PetscErrorCode Impl::CompleteForType(TS t) {
   {
     PetscBool newton;
     PetscCall(UsesNewton(t, &newton));
-    if (newton && implicit_jacobian == 1) PetscCall(coloured_jacobian.Attach(t, &hydro));
+    PetscInt rows = 0;
+    if (dist) PetscCall(VecGetLocalSize(templ, &rows));
+    if (newton && implicit_jacobian == 1) PetscCall(coloured_jacobian.Attach(t, &hydro, dist.get(), rows));
     else PetscCall(DefaultMatrixFreeNewton(t));
   }
   PetscCall(SetFieldTolerances());
