@@ -22,6 +22,7 @@
 #include <petscsys.h>
 
 #include <algorithm>
+#include <climits>
 #include <cstdint>
 #include <vector>
 
@@ -50,6 +51,10 @@ class ActivePhysics {
   // particle targets[i] (b != a), INT_MIN with none. value: one per owned particle, on every
   // rank. The targets must have been active in the last RhsActive. Collective.
   virtual PetscErrorCode PartnerMax(const int *value, const PetscInt *targets, PetscInt k, int *out) = 0;
+  // mark[b] = 1 for every owned b paired with a source a (r_ab < max(h_a, h_b), b != a; the
+  // sources active in the last RhsActive, on any rank; sources[0..k) this rank's, owned
+  // indices); mark: one per owned particle, left as it is elsewhere. Collective.
+  virtual PetscErrorCode PartnerMark(const PetscInt *sources, PetscInt k, char *mark) = 0;
   // out[b] = max(out[b], value[a]) for every owned b and every source a (active in the last
   // RhsActive, on any rank; sources[0..k) are this rank's, owned indices) with
   // r_ab < max(kWakeReach h_a, h_b) (ForEachWakeable below), b != a.
@@ -78,6 +83,7 @@ class HydroActivePhysics : public ActivePhysics {
   double h(PetscInt a) const override { return hydro_->last().h[a]; }
   double v_sig(PetscInt a) const override { return hydro_->last().v_sig[a]; }
   PetscErrorCode PartnerMax(const int *value, const PetscInt *targets, PetscInt k, int *out) override;
+  PetscErrorCode PartnerMark(const PetscInt *sources, PetscInt k, char *mark) override;
   PetscErrorCode SpreadMax(const int *value, const PetscInt *sources, PetscInt k, int *out,
                            std::vector<PetscInt> *touched) override;
 
@@ -100,24 +106,54 @@ inline void ForEachPartner(const Hydro &hydro, PetscInt a, Fn &&fn) {
   }
 }
 
+// The largest value[b] over a's partners (ForEachPartner), INT_MIN with none: an entry that
+// cannot raise the maximum found so far is not measured (the same maximum, fewer distances).
+inline int PartnerMaxOf(const Hydro &hydro, PetscInt a, const int *value) {
+  const double *x = hydro.wrapped_positions().data();
+  const std::vector<double> &h = hydro.last().h;
+  const Box &box = hydro.box();
+  int m = INT_MIN;
+  for (const PetscInt *pb = hydro.list_begin(a); pb != hydro.list_end(a); ++pb) {
+    const PetscInt b = *pb;
+    if (b == a || value[b] <= m) continue;
+    const double r = std::max(h[a], h[b]);
+    if (box.distance2(&x[3 * (size_t)a], &x[3 * (size_t)b]) < r * r) m = value[b];
+  }
+  return m;
+}
+
 // The wake-up's relation, wider than the pairs: r_ab < max(kWakeReach h_a, h_b) for a waking
 // particle a. With the pairs alone (r_ab < max(h_a, h_b), as SWIFT's limiter) Sedov 3-D at 32^3
 // (gamma 1.4, CFL 0.2) changed its energy by 1.11e-3; the particles just outside a's kernel
 // enter it within their long steps: waking them too (1.3 h_a) gives 8.7e-4 (docs/multirate.md).
-// The first part is a tree query (the lists do not cover 1.3 h everywhere), the second the
-// lists (b is among a's list members, whose h are fresh).
+// Where a's list is known to hold every particle within kWakeReach h_a (its coverage, the list
+// radius less the displacements since the build, exceeds it) the relation is the list filtered
+// by the exact criterion at the current positions: the same set as a tree query, whenever the
+// lists were built. Elsewhere a tree query for the first part and the list for the second (b is
+// among a's list members, whose h are fresh). fallbacks, if given, counts the tree queries.
 inline constexpr double kWakeReach = 1.3;
 template <class Fn>
-inline void ForEachWakeable(const Hydro &hydro, PetscInt a, Fn &&fn) {
+inline void ForEachWakeable(const Hydro &hydro, PetscInt a, Fn &&fn, std::int64_t *fallbacks = nullptr) {
   const double *x = hydro.wrapped_positions().data();
   const std::vector<double> &h = hydro.last().h;
   const Box &box = hydro.box();
   const double reach = kWakeReach * h[a], reach2 = reach * reach;
+  const double *xa = &x[3 * (size_t)a];
+  if (reach < hydro.list_coverage(a)) {
+    for (const PetscInt *pb = hydro.list_begin(a); pb != hydro.list_end(a); ++pb) {
+      const PetscInt b = *pb;
+      if (b == a) continue;
+      const double d2 = box.distance2(xa, &x[3 * (size_t)b]);
+      if (d2 < reach2 || d2 < h[b] * h[b]) fn(b);
+    }
+    return;
+  }
+  if (fallbacks) ++*fallbacks;
   hydro.ForEachWithin(a, reach, fn);
   for (const PetscInt *pb = hydro.list_begin(a); pb != hydro.list_end(a); ++pb) {
     const PetscInt b = *pb;
     if (b == a) continue;
-    const double d2 = box.distance2(&x[3 * (size_t)a], &x[3 * (size_t)b]);
+    const double d2 = box.distance2(xa, &x[3 * (size_t)b]);
     if (d2 >= reach2 && d2 < h[b] * h[b]) fn(b);
   }
 }

@@ -158,6 +158,7 @@ class DistributedHydro {
   // The neighbour reductions of include/sphark/active_physics.hpp over the local set of the
   // last RhsActive (values to the ghosts by a broadcast, back to the owners by a reduction).
   PetscErrorCode PartnerMax(const int *value, const PetscInt *targets, PetscInt k, int *out);
+  PetscErrorCode PartnerMark(const PetscInt *sources, PetscInt k, char *mark);
   PetscErrorCode SpreadMax(const int *value, const PetscInt *sources, PetscInt k, int *out,
                            std::vector<PetscInt> *touched);
   MPI_Comm comm() const { return comm_; }
@@ -272,6 +273,9 @@ class DistributedActivePhysics : public ActivePhysics {
   double v_sig(PetscInt a) const override { return d_->v_sig(a); }
   PetscErrorCode PartnerMax(const int *value, const PetscInt *targets, PetscInt k, int *out) override {
     return d_->PartnerMax(value, targets, k, out);
+  }
+  PetscErrorCode PartnerMark(const PetscInt *sources, PetscInt k, char *mark) override {
+    return d_->PartnerMark(sources, k, mark);
   }
   PetscErrorCode SpreadMax(const int *value, const PetscInt *sources, PetscInt k, int *out,
                            std::vector<PetscInt> *touched) override {

@@ -141,6 +141,9 @@ class Hydro {
   // sorted by index), for the time-step limiter of individual steps without an O(N) pass.
   const PetscInt *list_begin(PetscInt a) const { return verlet_.begin(a); }
   const PetscInt *list_end(PetscInt a) const { return verlet_.end(a); }
+  // The radius within which list(a) holds every particle at the positions of the last
+  // evaluation (VerletList::Coverage with a's and the largest displacement since the build).
+  double list_coverage(PetscInt a) const { return verlet_.Coverage(a, disp_[a], d_max_); }
   // Calls fn(b) for every b != a with r_ab < radius at the positions of the last evaluation: a
   // query of the lists' tree, not the lists (radius may exceed what the lists cover).
   template <class Fn>

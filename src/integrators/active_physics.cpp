@@ -21,11 +21,13 @@ PetscErrorCode ActivePhysics::MaxOverRanks(int *v, int n) const {
 
 PetscErrorCode HydroActivePhysics::PartnerMax(const int *value, const PetscInt *targets, PetscInt k, int *out) {
   PetscFunctionBeginUser;
-  for (PetscInt i = 0; i < k; ++i) {
-    int m = INT_MIN;
-    ForEachPartner(*hydro_, targets[i], [&](PetscInt b) { m = std::max(m, value[b]); });
-    out[i] = m;
-  }
+  for (PetscInt i = 0; i < k; ++i) out[i] = PartnerMaxOf(*hydro_, targets[i], value);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode HydroActivePhysics::PartnerMark(const PetscInt *sources, PetscInt k, char *mark) {
+  PetscFunctionBeginUser;
+  for (PetscInt i = 0; i < k; ++i) ForEachPartner(*hydro_, sources[i], [&](PetscInt b) { mark[b] = 1; });
   PetscFunctionReturn(0);
 }
 

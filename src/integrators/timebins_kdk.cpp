@@ -91,7 +91,6 @@ PetscErrorCode TimeBinKDK::NewSteps(const std::vector<PetscInt> &active) {
   PetscFunctionBeginUser;
   const int L = (int)opts_.max_level, delta = (int)opts_.limiter;
   const double cfl = phys_->options().cfl, T = dt_tick_ * (double)end_;
-  const PetscInt k = (PetscInt)active.size();
   for (PetscInt a : active) {
     int level = LevelOfStep(cfl * phys_->h(a) / phys_->v_sig(a), T, L);
     // A step starts on its own grid: the tick must be a multiple of its length.
@@ -100,16 +99,40 @@ PetscErrorCode TimeBinKDK::NewSteps(const std::vector<PetscInt> &active) {
   }
   // Limiter: no active particle more than delta levels slower than a neighbour, at the
   // neighbours' levels as they stand (the active ones' just set, the others' current).
-  partner_.resize(k);
+  // No partner is finer than the finest level of all, L_max (the sweeps raise levels to at most
+  // L_max - delta): a particle at L_max - delta or above is never raised, so the sweeps ask only
+  // about the others; and a sweep after the first only about the partners of the ones the last
+  // sweep raised (the others' partner maxima are those of the last sweep, which they meet): the
+  // same levels as sweeping all of them, in fewer pair visits.
+  int finest_all = INT_MIN;
+  for (int l : level_) finest_all = std::max(finest_all, l);
+  PetscCall(phys_->MaxOverRanks(&finest_all, 1));
+  limited_.clear();
+  for (PetscInt a : active)
+    if (level_[a] < finest_all - delta) limited_.push_back(a);
   for (int changed = 1; changed;) {
-    PetscCall(phys_->PartnerMax(level_.data(), active.data(), k, partner_.data()));
-    changed = 0;
-    for (PetscInt i = 0; i < k; ++i)
-      if (partner_[i] != INT_MIN && partner_[i] - delta > level_[active[i]]) {
-        level_[active[i]] = partner_[i] - delta;
-        changed = 1;
+    const PetscInt m = (PetscInt)limited_.size();
+    partner_.resize(m);
+    PetscCall(phys_->PartnerMax(level_.data(), limited_.data(), m, partner_.data()));
+    raised_.clear();
+    for (PetscInt i = 0; i < m; ++i) {
+      const PetscInt a = limited_[i];
+      if (partner_[i] != INT_MIN && partner_[i] - delta > level_[a]) {
+        level_[a] = partner_[i] - delta;
+        raised_.push_back(a);
       }
+    }
+    changed = !raised_.empty();
     PetscCall(phys_->MaxOverRanks(&changed, 1));
+    if (!changed) break;
+    mark_.assign(level_.size(), 0);
+    PetscCall(phys_->PartnerMark(raised_.data(), (PetscInt)raised_.size(), mark_.data()));
+    PetscInt keep = 0;
+    for (PetscInt i = 0; i < m; ++i) {
+      const PetscInt a = limited_[i];
+      if (mark_[a] && level_[a] < finest_all - delta) limited_[keep++] = a;
+    }
+    limited_.resize(keep);
   }
   // The start of the time line: every particle on the finest level in use (-kdk_fine_start).
   // The levels of the initial state know nothing of the forces to come: next to a hot region the
@@ -127,7 +150,19 @@ PetscErrorCode TimeBinKDK::NewSteps(const std::vector<PetscInt> &active) {
   // Wake-up: an inactive neighbour too slow for the fastest of its active neighbours, woken once
   // to the level that one demands.
   if (opts_.wake) {
-    PetscCall(phys_->SpreadMax(level_.data(), active.data(), k, demand_.data(), &touched_));
+    // Only an inactive particle not due now can be woken, and only by a source more than delta
+    // levels finer than it: a source at most delta above the coarsest such particle wakes no
+    // one, and leaving it out changes no wake-up (the demand that decides is another source's).
+    int coarsest = INT_MAX;
+    for (PetscInt b = 0; b < (PetscInt)level_.size(); ++b)
+      if (begin_[b] != now_ && finish_[b] > now_) coarsest = std::min(coarsest, level_[b]);
+    int neg = -coarsest;
+    PetscCall(phys_->MaxOverRanks(&neg, 1));
+    coarsest = -neg;
+    limited_.clear();
+    for (PetscInt a : active)
+      if ((std::int64_t)level_[a] - delta > (std::int64_t)coarsest) limited_.push_back(a);
+    PetscCall(phys_->SpreadMax(level_.data(), limited_.data(), (PetscInt)limited_.size(), demand_.data(), &touched_));
     for (PetscInt b : touched_) {
       const int demanded = demand_[b] - delta;
       demand_[b] = INT_MIN;

@@ -182,11 +182,19 @@ PetscErrorCode DistributedHydro::PartnerMax(const int *value, const PetscInt *ta
   int_loc_.assign(n_loc_, INT_MIN);
   PetscCall(PetscSFBcastBegin(sf_, MPI_INT, value, int_loc_.data(), MPI_REPLACE));
   PetscCall(PetscSFBcastEnd(sf_, MPI_INT, value, int_loc_.data(), MPI_REPLACE));
-  for (PetscInt i = 0; i < k; ++i) {
-    int m = INT_MIN;
-    ForEachPartner(*local_, owned_local_[targets[i]], [&](PetscInt b) { m = std::max(m, int_loc_[b]); });
-    out[i] = m;
-  }
+  for (PetscInt i = 0; i < k; ++i) out[i] = PartnerMaxOf(*local_, owned_local_[targets[i]], int_loc_.data());
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode DistributedHydro::PartnerMark(const PetscInt *sources, PetscInt k, char *mark) {
+  PetscFunctionBeginUser;
+  int_loc_.assign(n_loc_, 0);
+  int_own_.assign(n_own_, 0);
+  for (PetscInt i = 0; i < k; ++i) ForEachPartner(*local_, owned_local_[sources[i]], [&](PetscInt b) { int_loc_[b] = 1; });
+  PetscCall(PetscSFReduceBegin(sf_, MPI_INT, int_loc_.data(), int_own_.data(), MPI_MAX));
+  PetscCall(PetscSFReduceEnd(sf_, MPI_INT, int_loc_.data(), int_own_.data(), MPI_MAX));
+  for (PetscInt i = 0; i < n_own_; ++i)
+    if (int_own_[i]) mark[i] = 1;
   PetscFunctionReturn(0);
 }
 
