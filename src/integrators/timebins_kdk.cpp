@@ -9,6 +9,11 @@
 
 namespace sphark {
 
+namespace {
+// Below this many particles the per-tick streams over N run on one thread.
+constexpr PetscInt kMinParallelStream = 4096;
+}  // namespace
+
 PetscErrorCode TimeBinKDK::Setup(Hydro *hydro, const TimeBinOptions &opts, Vec y, double t0,
                                  double t_end) {
   PetscFunctionBeginUser;
@@ -174,17 +179,20 @@ PetscErrorCode TimeBinKDK::Step(double *t) {
   const double dt = dt_tick_ * (double)(next - now_);
   // Drift every position (v_half constant since the particle's last kick), and predict every
   // kicked field to the tick from the last kick: q = q_half + dq/dt (t - t_mid); at a particle's
-  // step end this is its second half kick. One stream of a few operations per particle.
+  // step end this is its second half kick. One stream of a few operations per particle,
+  // threaded (each particle's values on their own: the same bits on any thread count).
   const int nk = (int)kicked_.size(), r = lay.r, v = lay.v, d = dim_, bs = bs_;
   const int *kicked = kicked_.data();
   double *state = state_.data();
   const double *half_state = v_half_.data(), *rate = acc_.data();
   const double tick = dt_tick_, t_next = (double)next;
+  const std::int64_t *begin = begin_.data(), *finish = finish_.data();
+#pragma omp parallel for schedule(static) if (n >= kMinParallelStream)
   for (PetscInt a = 0; a < n; ++a) {
     double *s = state + (size_t)a * bs;
     const double *h = half_state + (size_t)a * bs, *q = rate + (size_t)a * bs;
     for (int k = 0; k < d; ++k) s[r + k] += dt * h[v + k];
-    const double since_mid = tick * (t_next - 0.5 * (double)(begin_[a] + finish_[a]));
+    const double since_mid = tick * (t_next - 0.5 * (double)(begin[a] + finish[a]));
     for (int i = 0; i < nk; ++i) s[kicked[i]] = h[kicked[i]] + since_mid * q[kicked[i]];
   }
   now_ = next;

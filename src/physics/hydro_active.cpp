@@ -34,7 +34,9 @@ namespace sphark {
 extern PetscLogEvent ev_density, ev_force;  // src/physics/hydro.cpp
 
 namespace {
-constexpr PetscInt kMinParallelActive = 4096;
+// Below this many particles in the set its h solves run on one thread (each costs microseconds:
+// as kMinParallelForces, src/physics/hydro_work.hpp).
+constexpr PetscInt kMinParallelActive = 512;
 }  // namespace
 
 PetscErrorCode Hydro::RhsActive(const double *y, const PetscInt *active, PetscInt k, double *f,

@@ -19,9 +19,12 @@
 
 namespace sphark {
 
-// Below this many particles the passes run on one thread: a parallel region costs more than it
-// saves.
-inline constexpr PetscInt kMinParallelForces = 4096;
+// Below this many particles the pair passes run on one thread: a parallel region (a few
+// microseconds) costs more than it saves. A pass costs about a microsecond per particle or more
+// (its list of ~50-300 entries), so 512 particles are worth a second thread: with 4096, an
+// individual-time-step run (kdkbins) ran a quarter of its force work on one thread (the ticks
+// with fewer due particles; Sedov 3-D 32^3, docs/multirate.md, "The shipped options").
+inline constexpr PetscInt kMinParallelForces = 512;
 
 // Grows v to at least n elements (never shrinks: no clearing per call).
 template <class T>
