@@ -25,6 +25,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include "sphark/hydro.hpp"
@@ -64,24 +65,30 @@ PetscErrorCode Hydro::RhsActive(const double *y, const PetscInt *active, PetscIn
   const bool summation = opts_.density == DensityMethod::kSummation;
   ActiveCost c;
   for (int attempt = 0;; ++attempt) {
-    // The set: the active particles, then the members of their lists, each once.
+    // The set: the members of the active particles' lists (each list holds its particle), in
+    // index order. Marked by threads (every store to a particle's stamp writes the same
+    // generation), then gathered in one stream over the stamps; each particle's results do not
+    // depend on the order of the set.
     const PetscInt gen = ++active_generation_;
-    active_set_.clear();
-    auto join = [&](PetscInt b) {
-      if (active_stamp_[b] != gen) {
-        active_stamp_[b] = gen;
-        active_set_.push_back(b);
-      }
-    };
+    PetscInt *const stamp = active_stamp_.data();
     c = ActiveCost();
+    PetscInt force_pairs = 0;
+#pragma omp parallel for schedule(static) if (k >= kMinParallelActive) reduction(+ : force_pairs)
     for (PetscInt i = 0; i < k; ++i) {
-      join(active[i]);
-      c.force_pairs += verlet_.end(active[i]) - verlet_.begin(active[i]);
+      const PetscInt a = active[i];
+      std::atomic_ref<PetscInt>(stamp[a]).store(gen, std::memory_order_relaxed);
+      force_pairs += verlet_.end(a) - verlet_.begin(a);
+      for (const PetscInt *b = verlet_.begin(a); b != verlet_.end(a); ++b)
+        std::atomic_ref<PetscInt>(stamp[*b]).store(gen, std::memory_order_relaxed);
     }
-    for (PetscInt i = 0; i < k; ++i)
-      for (const PetscInt *b = verlet_.begin(active[i]); b != verlet_.end(active[i]); ++b) join(*b);
+    c.force_pairs = force_pairs;
+    active_set_.clear();
+    for (PetscInt b = 0; b < n_; ++b)
+      if (stamp[b] == gen) {
+        active_set_.push_back(b);
+        c.density_pairs += verlet_.end(b) - verlet_.begin(b);
+      }
     c.solved = (PetscInt)active_set_.size();
-    for (PetscInt b : active_set_) c.density_pairs += verlet_.end(b) - verlet_.begin(b);
     // h and rho of the set.
     PetscCall(PetscLogEventBegin(ev_density, 0, 0, 0, 0));
     for (ThreadWork &w : work_) {
