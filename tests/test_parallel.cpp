@@ -18,8 +18,11 @@
 //     rank's as the explicit runs do.
 //   * SPHENIX's switches (the viscosity alpha of Cullen & Dehnen's form, the conductivity
 //     alpha_u) in F and in whole runs agree with one rank's as the rest of F does.
-//   * What does not run in parallel yet (-ts_type kdkbins, -sph_scheme iad) is refused with a
-//     message.
+//   * The IAD scheme (-sph_scheme iad, with -sph_av_reconstruct): F as above, and the shipped
+//     Gresho vortex and Kelvin-Helmholtz files' runs agree with one rank's as the rest do.
+//   * The coloured Jacobian (-sph_implicit_jacobian coloring) on the distributed matrix: a
+//     backward-Euler run takes the one-rank Newton and linear iterations and ends where it ends.
+//   * What does not run in parallel yet (-ts_type kdkbins) is refused with a message.
 #include <gtest/gtest.h>
 #include <petscts.h>
 
@@ -128,12 +131,15 @@ std::vector<double> Column(const std::vector<double> &f, int bs, int c) {
 // With the switches in the layout (WithSwitches): -sph_av_switch cullen-dehnen and
 // -sph_ac_switch sphenix, and their rates d alpha/dt, d alpha_u/dt compared column by column
 // (relative to each column's largest value) besides the whole of F.
-void CompareRhs(const Particles &p, const std::vector<int> &owner, MPI_Comm comm, const char *what) {
+// iad: -sph_scheme iad (1), with -sph_av_reconstruct (2).
+void CompareRhs(const Particles &p, const std::vector<int> &owner, MPI_Comm comm, const char *what, int iad = 0) {
   int rank, size;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &size);
   sphark::HydroOptions ho;
   ho.av_switch = sphark::ViscositySwitch::kBalsara;
+  if (iad > 0) ho.scheme = sphark::Scheme::kIad;
+  ho.av_reconstruct = iad > 1 ? PETSC_TRUE : PETSC_FALSE;
   if (p.layout.HasAlpha()) ho.av_switch = sphark::ViscositySwitch::kCullenDehnen;
   if (p.layout.HasAlphaU()) ho.ac_switch = sphark::ConductionSwitch::kSphenix;
   const int bs = p.layout.bs;
@@ -212,6 +218,7 @@ TEST(Parallel, RhsEqualsOneRank) {
           std::vector<int> owner(n);
           for (int a = 0; a < n; ++a) owner[a] = (int)(rng() % k);
           CompareRhs(p, owner, comm, (tag + ", random owners").c_str());
+          CompareRhs(p, owner, comm, (tag + ", random owners, IAD + rec.").c_str(), 2);
           // Along the curve, rank 0 owning nothing (a rank with no particles).
           std::vector<double> x(3 * (size_t)n, 0.0);
           for (int a = 0; a < n; ++a)
@@ -227,6 +234,9 @@ TEST(Parallel, RhsEqualsOneRank) {
           for (int a = 0; a < n; ++a) owner[a] = std::min(k - 1, (int)(p.y[(size_t)a * p.layout.bs] * k));
           CompareRhs(p, owner, comm, (tag + ", slabs across the wrap").c_str());
           CompareRhs(WithSwitches(p, 29 + dim), owner, comm, (tag + ", slabs, switches").c_str());
+          // The IAD scheme: the ghosts' matrices C_a (and velocity gradients) from their owners.
+          CompareRhs(p, owner, comm, (tag + ", slabs, IAD").c_str(), 1);
+          CompareRhs(WithSwitches(p, 31 + dim), owner, comm, (tag + ", slabs, IAD + rec., sw.").c_str(), 2);
         }
       MPI_Comm_free(&comm);
     }
@@ -301,6 +311,8 @@ struct Final {
   std::vector<double> x, v, e, alpha, alpha_u;  // alpha, alpha_u: the switches' (or empty)
   double speed = 0;  // the largest signal speed |v| + c
   PetscInt steps = 0;
+  PetscInt newton = 0, linear = 0;  // the TS's nonlinear (SNES) and linear (KSP) iterations
+  PetscInt colours = 0;             // the coloured Jacobian's colours (0 without it)
 };
 
 // `sphark run -options_file options/SCENE.opts EXTRA` through a Problem on comm: the final
@@ -327,6 +339,12 @@ void Run(MPI_Comm comm, const std::string &scene, const std::string &extra, Fina
   ASSERT_EQ(TSSetFromOptions(ts), 0);
   ASSERT_EQ(TSSolve(ts, Y), 0);
   ASSERT_EQ(TSGetStepNumber(ts, &out->steps), 0);
+  ASSERT_EQ(TSGetSNESIterations(ts, &out->newton), 0);
+  ASSERT_EQ(TSGetKSPIterations(ts, &out->linear), 0);
+  {
+    PetscInt evaluations, rebuilds;
+    problem.ColouringStats(&evaluations, &out->colours, &rebuilds);
+  }
   sphark::ProblemStateView view;
   ASSERT_EQ(problem.ViewState(Y, &view), 0);
   out->x = view.parts.x;
@@ -378,7 +396,7 @@ Differences Compare(const Final &a, const Final &b) {
 // (its local target alpha_max S / (c^2 + S) has the slope alpha_max / c^2 at small S, large in
 // a cold gas, and a jump at div v = 0).
 void CompareRuns(const std::string &scene, const std::string &extra, bool round_off_limited = false,
-                 double alpha_tol = 1e-12) {
+                 double alpha_tol = 1e-12, bool iterations = false) {
   Final one;
   Run(PETSC_COMM_SELF, scene, extra, &one);
   double tol[5] = {1e-12, 1e-12, 1e-12, alpha_tol, 1e-12};
@@ -402,10 +420,21 @@ void CompareRuns(const std::string &scene, const std::string &extra, bool round_
       const Differences r = Compare(one, many);
       for (int i = 0; i < 5; ++i) EXPECT_LE(r.d[i], tol[i]) << scene << " " << names[i] << " on " << k << " ranks";
       EXPECT_EQ(one.steps, many.steps) << scene << " on " << k << " ranks";
+      if (iterations) {  // the same Newton and linear iterations (PC and Jacobian as one rank's)
+        EXPECT_EQ(one.newton, many.newton) << scene << " Newton iterations on " << k << " ranks";
+        EXPECT_EQ(one.linear, many.linear) << scene << " linear iterations on " << k << " ranks";
+      }
       char switches[64] = "";
       if (!one.alpha.empty()) std::snprintf(switches, sizeof switches, ", alpha %.1e", r.d[3]);
       if (!one.alpha_u.empty())
         std::snprintf(switches + std::strlen(switches), sizeof switches - std::strlen(switches), ", alpha_u %.1e", r.d[4]);
+      if (one.newton > 0)
+        std::snprintf(switches + std::strlen(switches), sizeof switches - std::strlen(switches),
+                      ", %lld/%lld Newton, %lld/%lld linear its", (long long)many.newton, (long long)one.newton,
+                      (long long)many.linear, (long long)one.linear);
+      if (one.colours > 0)
+        std::snprintf(switches + std::strlen(switches), sizeof switches - std::strlen(switches), ", %lld/%lld colours",
+                      (long long)many.colours, (long long)one.colours);
       if (WorldRank() == 0)
         std::printf("  run %-12s %d ranks, %lld steps: max rel. difference x %.1e, v/(|v|+c) %.1e, e %.1e%s%s\n",
                     scene.c_str(), k, (long long)many.steps, r.d[0], r.d[1], r.d[2], switches,
@@ -441,6 +470,21 @@ TEST(Parallel, SwitchesSod3DIndependentOfRanks) {
 // conduction in a static medium, and viscosity with its heating in a moving one.
 TEST(Parallel, ImexDiffusionIndependentOfRanks) { CompareRuns("diffusion1d", "-scene_n 200 -ts_max_time 0.05"); }
 TEST(Parallel, ImexShearWaveIndependentOfRanks) { CompareRuns("shearwave2d", "-scene_n 16 -ts_max_time 0.02"); }
+
+// The IAD scheme with the viscosity on reconstructed velocities: each ghost's matrix C_a and
+// velocity gradient come from its owner (a ghost's own gather set is cut at the layer's edge).
+// The shipped files options/gresho.opts (Wendland C4, ARKODE at 1e-2) and options/kh2d.opts
+// (quintic, Balsara, -ts_type auto choosing ARKODE at 1e-3), shortened.
+TEST(Parallel, IadGreshoIndependentOfRanks) { CompareRuns("gresho", "-scene_n 16 -ts_max_time 0.3"); }
+TEST(Parallel, IadKelvinHelmholtzIndependentOfRanks) { CompareRuns("kh2d", "-scene_n 16 -ts_max_time 0.2"); }
+
+// The coloured finite-difference Jacobian (-sph_implicit_jacobian coloring) of a fully implicit
+// type on the distributed matrix: backward Euler on Sod 1-D, GMRES with a Jacobi PC (ILU, the
+// one-rank default, is block Jacobi ILU on several ranks: another preconditioner).
+TEST(Parallel, ColouredJacobianIndependentOfRanks) {
+  CompareRuns("sod1d", "-scene_n 198 -ts_type beuler -ts_max_time 0.02 -sph_implicit_jacobian coloring -pc_type jacobi",
+              false, 1e-12, true);
+}
 
 // --- Migration ----------------------------------------------------------------------------
 
@@ -586,16 +630,6 @@ TEST(Parallel, RefusesWhatIsNotDistributedYet) {
   EXPECT_NE(TSSetFromOptions(ts), 0);  // individual time steps (F on an active subset): one rank only
   TSDestroy(&ts);
   VecDestroy(&Y);
-  // The IAD scheme (its matrices are sums over a particle's neighbours): one rank only.
-  ASSERT_EQ(PetscOptionsClear(nullptr), 0);
-  ASSERT_EQ(PetscOptionsInsertFile(PETSC_COMM_SELF, nullptr, file.c_str(), PETSC_TRUE), 0);
-  ASSERT_EQ(PetscOptionsInsertString(nullptr, "-sph_scheme iad"), 0);
-  sphark::Problem iad(PETSC_COMM_WORLD);
-  ASSERT_EQ(iad.SetFromOptions(), 0);
-  ASSERT_EQ(iad.SetPhysicsFromOptions(), 0);
-  ASSERT_EQ(iad.SetScene(name), 0);
-  ASSERT_EQ(iad.SetParticlesFromScene(), 0);
-  EXPECT_NE(iad.SetUp(), 0);
   PetscOptionsClear(nullptr);
 }
 
