@@ -22,6 +22,7 @@
 //     Gresho vortex and Kelvin-Helmholtz files' runs agree with one rank's as the rest do.
 //   * The coloured Jacobian (-sph_implicit_jacobian coloring) on the distributed matrix: a
 //     backward-Euler run takes the one-rank Newton and linear iterations and ends where it ends.
+//   * `sphark relax` (RelaxGlass on a communicator) ends where one rank ends.
 //   * What does not run in parallel yet (-ts_type kdkbins) is refused with a message.
 #include <gtest/gtest.h>
 #include <petscts.h>
@@ -36,6 +37,7 @@
 #include <vector>
 
 #include "sphark/distributed_hydro.hpp"
+#include "sphark/glass.hpp"
 #include "sphark/problem.hpp"
 
 namespace {
@@ -484,6 +486,62 @@ TEST(Parallel, IadKelvinHelmholtzIndependentOfRanks) { CompareRuns("kh2d", "-sce
 TEST(Parallel, ColouredJacobianIndependentOfRanks) {
   CompareRuns("sod1d", "-scene_n 198 -ts_type beuler -ts_max_time 0.02 -sph_implicit_jacobian coloring -pc_type jacobi",
               false, 1e-12, true);
+}
+
+// `sphark relax` (RelaxGlass on a communicator): a 2-D random start relaxed by damped SPH for
+// 60 steps on 1 and on 2..4 ranks ends at the same positions (minimum-image differences, relative
+// to the box) and the same density noise: to 1e-12, or to 10 times the one-rank run's own change
+// when its h moves at its rounding level (-sph_h_tol 2e-14 instead of 1e-13), if that is larger
+// (a random start's close pairs amplify rounding).
+TEST(Parallel, GlassRelaxationIndependentOfRanks) {
+  sphark::GlassOptions o;
+  o.dim = 2;
+  o.n = 24;
+  o.max_steps = 60;
+  o.v_tol = 0;
+  o.monitor_every = 0;
+  sphark::ParticleSet one, moved;
+  sphark::GlassReport rep1, rep_moved;
+  ASSERT_EQ(sphark::RelaxGlass(PETSC_COMM_SELF, o, &one, &rep1), 0);
+  // The one-rank run's own sensitivity to h at its rounding level (as CompareRuns).
+  auto max_dx = [&](const sphark::ParticleSet &a, const sphark::ParticleSet &b) {
+    double dx = 0;
+    for (PetscInt i = 0; i < a.size(); ++i)
+      for (int d = 0; d < o.dim; ++d) {
+        const double u = std::fabs(a.x[3 * (size_t)i + d] - b.x[3 * (size_t)i + d]);
+        dx = std::max(dx, std::min(u, 1 - u));  // (the unit box)
+      }
+    return dx;
+  };
+  {
+    sphark::GlassOptions p = o;
+    p.h_tol = 2e-14;
+    ASSERT_EQ(sphark::RelaxGlass(PETSC_COMM_SELF, p, &moved, &rep_moved), 0);
+  }
+  const double sens = max_dx(one, moved), sens_rms = std::fabs(rep_moved.rho_rms / rep1.rho_rms - 1);
+  const double tol = std::max(1e-12, 10 * sens), tol_rms = std::max(1e-12, 10 * sens_rms);
+  if (WorldRank() == 0)
+    std::printf("  relax 2-D 24^2, 1 rank at h_tol 2e-14 against 1e-13: positions %.1e, rms density error %.1e\n",
+                sens, sens_rms);
+  for (int k = 2; k <= WorldSize(); ++k) {
+    MPI_Comm comm = FirstRanks(k);
+    if (comm != MPI_COMM_NULL) {
+      sphark::ParticleSet many;
+      sphark::GlassReport rep;
+      ASSERT_EQ(sphark::RelaxGlass(comm, o, &many, &rep), 0);
+      ASSERT_EQ(many.size(), one.size());
+      const double dx = max_dx(one, many);
+      const double drms = std::fabs(rep.rho_rms / rep1.rho_rms - 1);
+      EXPECT_LE(dx, tol) << k << " ranks";
+      EXPECT_LE(drms, tol_rms) << k << " ranks";
+      EXPECT_EQ(rep.steps, rep1.steps) << k << " ranks";
+      if (WorldRank() == 0)
+        std::printf("  relax 2-D 24^2, %lld steps, %d ranks: positions to %.1e, rms density error %.4e (%.1e from one rank's)\n",
+                    (long long)rep.steps, k, dx, rep.rho_rms, drms);
+      MPI_Comm_free(&comm);
+    }
+    MPI_Barrier(PETSC_COMM_WORLD);
+  }
 }
 
 // --- Migration ----------------------------------------------------------------------------

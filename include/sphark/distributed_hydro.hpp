@@ -139,6 +139,8 @@ class DistributedHydro {
   PetscErrorCode Rhs(const double *y, double *f);
   // h, rho, Omega, P, c (and v_sig of the last Rhs) of the owned particles at y. Collective.
   PetscErrorCode Auxiliaries(const double *y, HydroAuxiliaries *aux);
+  // h, rho, Omega, P, c and v_sig of the owned particles at the last Rhs (no evaluation).
+  void LastAuxiliaries(HydroAuxiliaries *aux) const;
   // The CFL limit cfl * min h / v_sig over all ranks. Collective.
   PetscErrorCode CflTimeStep(const double *y, double *dt);
 

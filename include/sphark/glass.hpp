@@ -43,6 +43,7 @@ struct GlassOptions {
   double damping = 0.1;              // -relax_damping zeta: velocity fraction removed per step
   double cfl = 0.3;                  // -relax_cfl C
   PetscInt monitor_every = 100;      // -relax_monitor: progress line every this many steps (0: none)
+  double h_tol = 0;                  // the h solve's relative tolerance (0: the hydro's default)
 };
 
 struct GlassReport {
@@ -57,6 +58,12 @@ struct GlassReport {
 // Relaxes N = n^dim equal-mass particles in the periodic box [0, box) to a glass. Progress lines
 // go through `monitor` (step, rms density error, rms velocity) when it is set.
 PetscErrorCode RelaxGlass(const GlassOptions &opts, ParticleSet *parts, GlassReport *report,
+                          const std::function<void(PetscInt, double, double)> &monitor = {});
+// The same on the ranks of comm (collective; the same options on every rank): each rank relaxes
+// the particles of its box of a recursive bisection with the distributed F (ghosts from the
+// neighbouring ranks), the noise and the step from MPI reductions; every rank gets the whole
+// set, in the same order as on one rank. On one rank it is the function above.
+PetscErrorCode RelaxGlass(MPI_Comm comm, const GlassOptions &opts, ParticleSet *parts, GlassReport *report,
                           const std::function<void(PetscInt, double, double)> &monitor = {});
 
 // The rms and max of rho_a / <rho> - 1 of a particle set with the code's summation density for

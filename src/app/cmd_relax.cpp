@@ -2,7 +2,9 @@
 // relaxed by damped SPH to a constant target density (include/sphark/glass.hpp), written as a
 // GADGET/SWIFT-layout HDF5 snapshot that the scenes with a glass option read (-scene_glass
 // FILE). Prints the density noise of the glass, of its random start and of the lattice of the
-// same N in the same box, all with the summation density of the kernel and eta given.
+// same N in the same box, all with the summation density of the kernel and eta given. On
+// several MPI ranks each relaxes its box of the particles (RelaxGlass on PETSC_COMM_WORLD) and
+// the file is written collectively.
 #include <petsctime.h>
 
 #include <cstdio>
@@ -13,6 +15,7 @@
 
 #include "app/cli.hpp"
 #include "app/commands.hpp"
+#include "sphark/collective.hpp"
 #include "sphark/glass.hpp"
 #include "sphark/kernel.hpp"
 #include "sphark/snapshot.hpp"
@@ -75,11 +78,12 @@ PetscErrorCode RunRelax() {
   PetscCall(ReadOptions(&o));
   if (cli::HelpRequested()) PetscFunctionReturn(0);
   PetscCall(cli::CheckUnusedOptions());
-  PetscMPIInt size;
+  // On several ranks each relaxes its box of the particles (F with ghosts, RelaxGlass on the
+  // communicator) and the file is written collectively.
+  PetscMPIInt size, rank;
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
-  PetscCheck(size == 1, PETSC_COMM_WORLD, PETSC_ERR_SUP,
-             "sphark relax runs on one MPI rank (threads: OMP_NUM_THREADS); got %d ranks", size);
-  PetscCall(CheckWritable(o.output));
+  PetscCallMPI(MPI_Comm_rank(PETSC_COMM_WORLD, &rank));
+  PetscCall(CollectiveCheck(PETSC_COMM_WORLD, [&]() { return CheckWritable(o.output); }));
   const GlassOptions &g = o.glass;
   double total = 1, volume = 1;
   for (int k = 0; k < g.dim; ++k) total *= (double)g.n, volume *= g.box[k];
@@ -95,7 +99,7 @@ PetscErrorCode RunRelax() {
   PetscCall(PetscTime(&t0));
   ParticleSet parts;
   GlassReport rep;
-  PetscCall(RelaxGlass(g, &parts, &rep, [](PetscInt step, double rms, double vrms) {
+  PetscCall(RelaxGlass(PETSC_COMM_WORLD, g, &parts, &rep, [](PetscInt step, double rms, double vrms) {
     PetscPrintf(PETSC_COMM_WORLD, "  step %6" PetscInt_FMT ": rms(rho/<rho> - 1) %.4e, rms v %.3e c_s\n",
                 step, rms, vrms);
   }));
@@ -112,7 +116,7 @@ PetscErrorCode RunRelax() {
     lo.monitor_every = 0;
     ParticleSet lattice;
     GlassReport lrep;
-    PetscCall(RelaxGlass(lo, &lattice, &lrep));
+    PetscCall(RelaxGlass(PETSC_COMM_WORLD, lo, &lattice, &lrep));
     PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                           "Density noise, glass / lattice of the same N: rms %.4e / %.4e, max "
                           "%.4e / %.4e\n",
@@ -131,7 +135,18 @@ PetscErrorCode RunRelax() {
                                {"sph_eta", ExactText(g.eta)}};
   SnapshotInfo info;
   info.run_name = "relax";
-  PetscCall(SnapshotWrite(o.output, parts, {}, params, info));
+  if (size == 1) {
+    PetscCall(SnapshotWrite(o.output, parts, {}, params, info));
+  } else {  // every rank holds every particle: each writes an equal share, in ID order
+    const PetscInt n = parts.size(), lo = n * rank / size, hi = n * (rank + 1) / size;
+    ParticleSet share;
+    share.box = parts.box;
+    share.time = parts.time;
+    share.x.assign(parts.x.begin() + 3 * lo, parts.x.begin() + 3 * hi);
+    share.mass.assign(parts.mass.begin() + lo, parts.mass.begin() + hi);
+    share.id.assign(parts.id.begin() + lo, parts.id.begin() + hi);
+    PetscCall(SnapshotWrite(PETSC_COMM_WORLD, o.output, share, {}, params, info));
+  }
   PetscCall(PetscPrintf(PETSC_COMM_WORLD, "Wrote %s\n", o.output));
   PetscFunctionReturn(0);
 }

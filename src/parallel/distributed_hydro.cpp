@@ -367,7 +367,11 @@ PetscErrorCode DistributedHydro::Rhs(const double *y, double *f) {
 PetscErrorCode DistributedHydro::Auxiliaries(const double *y, HydroAuxiliaries *out) {
   PetscFunctionBeginUser;
   PetscCall(Evaluate(y, nullptr, false));
-  if (!out) PetscFunctionReturn(0);
+  if (out) LastAuxiliaries(out);
+  PetscFunctionReturn(0);
+}
+
+void DistributedHydro::LastAuxiliaries(HydroAuxiliaries *out) const {
   const HydroAuxiliaries &aux = local_->ghosted_aux();
   auto pick = [&](const std::vector<double> &from, std::vector<double> *to) {
     to->resize(n_own_);
@@ -379,7 +383,6 @@ PetscErrorCode DistributedHydro::Auxiliaries(const double *y, HydroAuxiliaries *
   pick(aux.pressure, &out->pressure);
   pick(aux.sound_speed, &out->sound_speed);
   out->v_sig = v_sig_own_;
-  PetscFunctionReturn(0);
 }
 
 PetscErrorCode DistributedHydro::CflTimeStep(const double *y, double *dt) {

@@ -9,6 +9,8 @@
 #include <random>
 #include <vector>
 
+#include "parallel/gather.hpp"
+#include "sphark/distributed_hydro.hpp"
 #include "sphark/hydro.hpp"
 #include "sphark/snapshot.hpp"
 
@@ -42,27 +44,123 @@ void Noise(const std::vector<double> &rho, double *rms, double *max, double *mea
   *mean = m;
 }
 
+// The relaxation of RelaxGlass on the ranks of comm (every rank holds the same start in
+// *parts): each rank owns a box of the recursive bisection (AssignOwnersOrb), F is the
+// distributed hydro's (ghosts through its PetscSF; include/sphark/distributed_hydro.hpp), the
+// noise, the rms velocity and the smallest h are MPI reductions, and the kick-damp-drift update
+// is per owned particle. The particles keep their owners for the whole relaxation (the ghost
+// layer follows them); at the end every rank gets every position, in the start's order.
+PetscErrorCode RelaxDistributed(MPI_Comm comm, const GlassOptions &o, const HydroOptions &h,
+                                const StateLayout &layout, ParticleSet *parts, GlassReport *rep,
+                                const std::function<void(PetscInt, double, double)> &monitor) {
+  PetscFunctionBeginUser;
+  ParticleSet &p = *parts;
+  const int dim = o.dim, bs = layout.bs;
+  const PetscInt total = p.size();
+  std::vector<PetscInt> mine;
+  PetscCall(DecomposeByOrb(comm, p.box, p.x.data(), total, {}, &mine));
+  const PetscInt n = (PetscInt)mine.size();
+  std::vector<double> mass(n), y((size_t)n * bs, 0.0), f(y.size());
+  std::vector<std::int64_t> gid(n);
+  for (PetscInt i = 0; i < n; ++i) {
+    gid[i] = mine[i];
+    mass[i] = p.mass[mine[i]];
+    for (int k = 0; k < dim; ++k) y[(size_t)i * bs + layout.r + k] = p.x[3 * (size_t)mine[i] + k];
+  }
+  Hydro local;
+  PetscCall(local.Setup(h, p.box, {}, layout, true));
+  DistributedHydro dist;
+  PetscCall(dist.Setup(comm, &local, h, p.box, layout, mass, gid));
+  HydroAuxiliaries aux;
+  PetscInt step = 0;
+  double rms = 0, mx = 0, mean = 0, vrms = 0;
+  rep->stopped = "max_steps";
+  for (;; ++step) {
+    PetscCall(dist.Rhs(y.data(), f.data()));
+    dist.LastAuxiliaries(&aux);
+    // As Noise: the mean, then the rms and max of rho / <rho> - 1; the rms velocity; min h.
+    double sums[2] = {0, 0}, hmin = INFINITY;
+    for (PetscInt i = 0; i < n; ++i) {
+      sums[0] += aux.rho[i];
+      for (int k = 0; k < dim; ++k) sums[1] += y[(size_t)i * bs + layout.v + k] * y[(size_t)i * bs + layout.v + k];
+      hmin = std::min(hmin, aux.h[i]);
+    }
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, sums, 2, MPI_DOUBLE, MPI_SUM, comm));
+    mean = sums[0] / (double)total;
+    double dev[2] = {0, 0};  // sum of squares, -max
+    for (PetscInt i = 0; i < n; ++i) {
+      const double d = aux.rho[i] / mean - 1;
+      dev[0] += d * d;
+      dev[1] = std::max(dev[1], std::fabs(d));
+    }
+    double red[2];
+    PetscCallMPI(MPI_Allreduce(&dev[0], &red[0], 1, MPI_DOUBLE, MPI_SUM, comm));
+    PetscCallMPI(MPI_Allreduce(&dev[1], &red[1], 1, MPI_DOUBLE, MPI_MAX, comm));
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &hmin, 1, MPI_DOUBLE, MPI_MIN, comm));
+    rms = std::sqrt(red[0] / (double)total);
+    mx = red[1];
+    vrms = std::sqrt(sums[1] / (double)total);  // c_s = 1
+    if (step == 0) rep->rho_rms_start = rms;
+    if (monitor && o.monitor_every > 0 && step % o.monitor_every == 0) monitor(step, rms, vrms);
+    if (o.rho_tol > 0 && rms < o.rho_tol) {
+      rep->stopped = "rho_tol";
+      break;
+    }
+    if (step > 0 && o.v_tol > 0 && vrms < o.v_tol) {
+      rep->stopped = "v_tol";
+      break;
+    }
+    if (step >= o.max_steps) break;
+    const double dt = o.cfl * hmin;  // h / c_s with c_s = 1
+    for (PetscInt i = 0; i < n; ++i)
+      for (int k = 0; k < dim; ++k) {
+        double &v = y[(size_t)i * bs + layout.v + k];
+        double &x = y[(size_t)i * bs + layout.r + k];
+        v = (1 - o.damping) * (v + dt * f[(size_t)i * bs + layout.v + k]);
+        x = p.box.wrap(k, x + dt * v);
+      }
+  }
+  std::vector<double> x((size_t)n * 3, 0.0);
+  for (PetscInt i = 0; i < n; ++i)
+    for (int k = 0; k < dim; ++k) x[3 * (size_t)i + k] = p.box.wrap(k, y[(size_t)i * bs + layout.r + k]);
+  PetscCall(GatherGlobalOrder(comm, gid, 3, &x));
+  p.x = std::move(x);
+  rep->steps = step;
+  rep->rho_rms = rms;
+  rep->rho_max = mx;
+  rep->v_rms = vrms;
+  rep->mean_rho = mean;
+  PetscFunctionReturn(0);
+}
+
 }  // namespace
 
 PetscErrorCode RelaxGlass(const GlassOptions &o, ParticleSet *parts, GlassReport *rep,
                           const std::function<void(PetscInt, double, double)> &monitor) {
   PetscFunctionBeginUser;
+  PetscCall(RelaxGlass(PETSC_COMM_SELF, o, parts, rep, monitor));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode RelaxGlass(MPI_Comm comm, const GlassOptions &o, ParticleSet *parts, GlassReport *rep,
+                          const std::function<void(PetscInt, double, double)> &monitor) {
+  PetscFunctionBeginUser;
   const int dim = o.dim;
-  PetscCheck(dim >= 1 && dim <= 3, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+  PetscCheck(dim >= 1 && dim <= 3, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "relax: dimension %d must be 1, 2 or 3 (-relax_dim)", dim);
-  PetscCheck(o.n >= 4, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+  PetscCheck(o.n >= 4, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "relax: -relax_n %" PetscInt_FMT " must be at least 4 particles per side", o.n);
   for (int k = 0; k < dim; ++k)
-    PetscCheck(o.box[k] > 0 && std::isfinite(o.box[k]), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+    PetscCheck(o.box[k] > 0 && std::isfinite(o.box[k]), comm, PETSC_ERR_ARG_OUTOFRANGE,
                "relax: box side %d is %g: give positive lengths (-relax_box)", k, o.box[k]);
-  PetscCheck(o.damping > 0 && o.damping < 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+  PetscCheck(o.damping > 0 && o.damping < 1, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "relax: -relax_damping %g must be in (0, 1): the fraction of the velocity removed "
              "per step", o.damping);
-  PetscCheck(o.cfl > 0 && o.cfl <= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+  PetscCheck(o.cfl > 0 && o.cfl <= 1, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "relax: -relax_cfl %g must be in (0, 1]", o.cfl);
-  PetscCheck(o.max_steps >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+  PetscCheck(o.max_steps >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "relax: -relax_max_steps must not be negative");
-  PetscCheck(o.rho_tol >= 0 && o.v_tol >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+  PetscCheck(o.rho_tol >= 0 && o.v_tol >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "relax: -relax_rho_tol and -relax_v_tol must not be negative");
 
   // The start: N = n^dim particles, random, on the lattice, or the lattice jittered.
@@ -94,8 +192,15 @@ PetscErrorCode RelaxGlass(const GlassOptions &o, ParticleSet *parts, GlassReport
   }
 
   // The relaxation: Y = (r, v) of an isothermal gas, F from the code's hydro.
-  const HydroOptions h = RelaxPhysics(o.kernel, o.eta);
+  HydroOptions h = RelaxPhysics(o.kernel, o.eta);
+  if (o.h_tol > 0) h.h_tol = o.h_tol;
   const StateLayout layout = StateLayout::Make(dim, false, false);
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  if (size > 1) {
+    PetscCall(RelaxDistributed(comm, o, h, layout, parts, rep, monitor));
+    PetscFunctionReturn(0);
+  }
   Hydro hydro;
   PetscCall(hydro.Setup(h, p.box, p.mass, layout));
   const int bs = layout.bs;
