@@ -5,8 +5,10 @@ between single rate and kdkbins from the spread of the stable steps at the start
 - The uniform scenes keep single rate: 3-D Sod (spread 2.2 at the shipped resolution) and the
   3-D sound wave (1.0) run their options file's single-rate type; the test fails if the rule
   gives them kdkbins.
-- Sedov 3-D (spread 3e4) runs kdkbins at the file's -ts_auto_cfl; the choice and its reason
-  are printed at the start and head -ts_view.
+- The blob 3-D (spread 7.1) keeps single rate too.
+- Noh 3-D as shipped (spread 24) runs kdkbins, as does Sedov 3-D (spread 3e4), which runs it
+  at the file's -ts_auto_cfl; the choice and its reason are printed at the start and head
+  -ts_view.
 - An explicit -ts_type is honoured; a bad -ts_auto_spread is refused; -help lists the options.
 - The issue's target on Sedov 3-D 32^3 at gamma 1.4 with the shipped options: particle updates
   <= 1.5 x SWIFT's 0.55 M, L1(rho, all) <= 0.165, |dE/E| <= 1e-3 (measured 0.63 M, 0.1618,
@@ -35,7 +37,7 @@ def chosen(r):
 
 
 with tempfile.TemporaryDirectory() as tmp:
-    for scene, single in (("sod3d", "arkode"), ("soundwave3d", "arkode")):
+    for scene, single in (("sod3d", "arkode"), ("soundwave3d", "arkode"), ("blob3d", "arkode")):
         r = run(scene, *START, folder=os.path.join(tmp, scene))
         kind, cfl, reason = chosen(r)
         check(r["rc"] == 0 and kind == single and "type: kdkbins" not in r["log"],
@@ -47,6 +49,13 @@ with tempfile.TemporaryDirectory() as tmp:
           f"sedov3d as shipped runs kdkbins at CFL 0.2: chose {kind} at {cfl} ({reason})" + why(r))
     m = re.search(r"span a factor (\S+)", reason)
     check(m and float(m.group(1)) > 1e3, f"sedov3d: the stable steps span more than 1e3 ({reason})")
+    # Noh 3-D as shipped: spread 24 at the start, above the threshold 16 by a thin margin; a
+    # change of its resolution, CFL or the rule that loses kdkbins fails here.
+    r = run("noh3d", *START, folder=os.path.join(tmp, "noh"))
+    kind, cfl, reason = chosen(r)
+    m = re.search(r"span a factor (\S+)", reason)
+    check(r["rc"] == 0 and kind == "kdkbins" and m and float(m.group(1)) > 16,
+          f"noh3d as shipped runs kdkbins (spread above 16): chose {kind} ({reason})" + why(r))
     SHORT = ("-scene_n", "8", "-ts_max_time", "0.001", "-ts_view")  # a few steps, for -ts_view
     r = run("sedov3d", *SHORT, folder=os.path.join(tmp, "view"))
     check(re.search(r"TS Object: kdkbins at CFL 0.2, chosen by -ts_type auto: the stable steps", r["log"]) is not None
