@@ -112,7 +112,7 @@ with tempfile.TemporaryDirectory() as tmp:
         check(False, "shearwave2d tight runs" + tail(si) + tail(se))
 
     # 5b. A moving medium: Sod with conduction. With the geometry of the evaluated state
-    #     (default) the IMEX time error follows the tolerance (measured 2.2e-6 at rtol 1e-6);
+    #     (default) the IMEX time error follows the tolerance (measured 1.9e-6 at rtol 1e-6);
     #     with the last explicit evaluation's (frozen) it lags the motion (2.3e-5).
     sod = ["-sph_conductivity", "0.002", "-scene_n", "450"]
     ref = run("sod1d", *sod, "-arkode_imex", "0", "-ts_rtol", "1e-10", "-ts_atol", "1e-10",
