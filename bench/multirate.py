@@ -14,7 +14,7 @@ OMP_NUM_THREADS):
             particles), gamma = 5/3, t = 2 tau_cr = 0.544. No exact solution: the retained cloud
             mass fraction at the end instead of L1, and |dp|/|p| (src/scenes/blob.cpp).
 For each: wall time (sphark's own, from its Done line, and the whole process as this script
-times it), particle updates (arkode: F evaluations x N; mri: rows of F computed,
+times it), particle updates (arkode: F evaluations x N; mri, mprk: rows of F computed,
 the per-step classifications included), slow steps, redone steps, mean fast class, steps per
 level (mri: steps of each class, slowest first; kdkbins: particle steps begun on each level
 L, step T / 2^L), the scene's L1 errors against the exact solution where it has one (Sedov:
@@ -24,7 +24,9 @@ case runs single-rate and multirate one after the other on the same machine stat
 ratios, not the wall times, when others share the machine. Writes multirate.csv in OUTDIR.
 
 Methods: arkode (single rate, the shipped default), mri (two classes, MRIStep; and nested
-classes, -mr_classes) and kdkbins (the SWIFT-style KDK leapfrog on time bins, the baseline).
+classes, -mr_classes), kdkbins (the SWIFT-style KDK leapfrog on time bins, the baseline) and
+mprk (PETSc's TSMPRK 2a22 on two classes fixed at the start; its updates are the rows of its
+split functions, without the full density and signal pass of its CFL limit at every step).
 
 Every row also prints the load average before and after it (os.getloadavg: wall times are only
 comparable at the same load) and, for kdkbins, the work behind the updates: h solves (the due
@@ -118,6 +120,9 @@ METHODS = {"arkode (single rate)": ["-ts_type", "arkode", "-ts_rtol", "1e-6", "-
            # (docs/multirate.md, "The L1 target")
            "kdkbins conduction switch, CFL 0.2": ["-ts_type", "kdkbins", "-sph_cfl", "0.2",
                                                   "-sph_ac_switch", "sphenix"],
+           # PETSc's TSMPRK on two classes fixed at the start, at its fixed step h = ratio x the
+           # smallest stable step (docs/multirate.md, "PETSc TSMPRK")
+           "mprk 2a22 (two classes)": ["-ts_type", "mprk", "-sph_cfl", "0.3"],
            "options file (as shipped)": []}
 # The blob has no earlier measurement to repeat: the single-rate runs at the options file's own
 # settings (arkode at 1e-2, CFL 0.8) and at the tight reference (1e-6, CFL 0.3).
@@ -126,7 +131,8 @@ CASE_METHODS = {"blob3d": {"arkode (options file)": ["-ts_type", "arkode"],
                            "mri (two classes)": METHODS["mri (two classes)"],
                            "mri 3 classes, ratio 3": METHODS["mri 3 classes, ratio 3"],
                            "kdkbins (time bins)": METHODS["kdkbins (time bins)"],
-                           "kdkbins -sph_cfl 0.1": METHODS["kdkbins -sph_cfl 0.1"]}}
+                           "kdkbins -sph_cfl 0.1": METHODS["kdkbins -sph_cfl 0.1"],
+                           "mprk 2a22 (two classes)": METHODS["mprk 2a22 (two classes)"]}}
 # The evidence of the -ts_type auto rule: each scene's options file as shipped (its -ts_type,
 # auto where the file says so), its single-rate integrator, and kdkbins at CFL 0.3 and 0.2.
 RULE_METHODS = {"options file (as shipped)": [],
@@ -207,6 +213,9 @@ def run(opts, extra, method):
         row.update(updates=int(mr.group(1)), slow_steps=int(mr.group(2)),
                    redone=int(mr.group(3)), fast_steps=int(mr.group(4)),
                    mean_fast=float(mr.group(5)))
+    mp = re.search(r"MPRK: (\d+) particle updates", o)
+    if mp:
+        row["updates"] = int(mp.group(1))
     return row, n
 
 

@@ -659,6 +659,12 @@ PetscErrorCode RunHydroChecked() {
       PetscCall(PetscPrintf(PETSC_COMM_WORLD, "\n"));
     }
   }
+  if (const ProblemMprkSplit &mp = c.problem.mprk_split(); mp.ratio > 0)  // -ts_type mprk
+    PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                          "MPRK: %lld particle updates (rows of the split functions, the start's full F "
+                          "included), splits slow %" PetscInt_FMT " / buffer %" PetscInt_FMT " / fast %" PetscInt_FMT
+                          ", ratio %d\n",
+                          (long long)mp.updates, mp.slow, mp.buffer, mp.fast, mp.ratio));
   PetscInt jac_evaluations, jac_colours, jac_rebuilds;
   c.problem.ColouringStats(&jac_evaluations, &jac_colours, &jac_rebuilds);
   if (jac_evaluations > 0)
