@@ -286,6 +286,7 @@ class Hydro {
   double eta_ = 0;
   double eta_d_ = 0;         // eta^d
   bool smooth_edge_ = false; // kernel C^1 at q = 1: the h solve may stop one step earlier
+  double uniform_mass_ = 0;  // every particle's mass when all are equal (> 0), else 0
   PetscInt n_ = 0;
   PetscInt guess_k_ = 0;   // neighbours of the k-NN initial guess for h
   PetscInt rhs_calls_ = 0;

@@ -30,11 +30,21 @@ SPHARK_INLINE size_t CanonicalPairs(PetscInt a, const PetscInt *list, const doub
                              const double *inv_h, PetscInt *pb, double *pr) {
   const double ih_a = inv_h[a];
   size_t m = 0;
-  for (size_t c = 0; c < len; ++c) {
-    const PetscInt b = list[c];
-    pb[m] = b;
-    pr[m] = r[c];
-    m += (r[c] > 0) & ((r[c] * ih_a < 1.0) | (r[c] * inv_h[b] < 1.0));
+  // Blocks of kBlock entries: the tests in a vectorised loop, then a branch-free compaction.
+  constexpr size_t kBlock = 64;
+  for (size_t c0 = 0; c0 < len; c0 += kBlock) {
+    const size_t nb = len - c0 < kBlock ? len - c0 : kBlock;
+    const PetscInt *lb = list + c0;
+    const double *rb = r + c0;
+    unsigned char keep[kBlock];
+#pragma omp simd
+    for (size_t c = 0; c < nb; ++c)
+      keep[c] = (rb[c] > 0) & ((rb[c] * ih_a < 1.0) | (rb[c] * inv_h[lb[c]] < 1.0));
+    for (size_t c = 0; c < nb; ++c) {
+      pb[m] = lb[c];
+      pr[m] = rb[c];
+      m += keep[c];
+    }
   }
   // Padding to whole lane blocks: a with itself at a distance beyond the support, whose terms
   // are all exact zeros.

@@ -97,6 +97,9 @@ PetscErrorCode Hydro::Setup(const HydroOptions &opts, const Box &box,
   layout_ = layout;
   mass_ = mass;
   n_ = (PetscInt)mass.size();
+  uniform_mass_ = n_ > 0 && mass[0] > 0 ? mass[0] : 0.0;
+  for (double m : mass)
+    if (m != uniform_mass_) uniform_mass_ = 0.0;
   PetscCheck(n_ >= 2 || allow_few, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
              "SPH needs at least 2 particles; got %" PetscInt_FMT, n_);
   PetscCheck(layout.HasAlpha() == (opts.av_switch == ViscositySwitch::kCullenDehnen), PETSC_COMM_SELF,

@@ -40,20 +40,27 @@ constexpr double kWorkRadius = 1.06;
 // -sigma/h^(d+1). The terms are computed by a vectorised loop into tf, td (room for n rounded up
 // to whole lane blocks), then added in index order: terms beyond the support are exact zeros
 // wherever they stand, so the sums do not depend on which candidates beyond it were included.
+// With every mass equal (mu > 0), m is not read: the terms are mu f, the same bits as m_b f.
 template <int D, class Profile, bool Exact>
-inline void DensitySums(const Profile &profile, const double *r, const double *m, size_t n,
-                        double h, double *tf, double *td, double *sum_f, double *sum_dh) {
+SPHARK_INLINE void DensitySums(const Profile &profile, const double *r, const double *m, double mu,
+                               size_t n, double h, double *tf, double *td, double *sum_f,
+                               double *sum_dh) {
   const double inv_h = 1.0 / h;
-  for (size_t c = 0; c < n; c += kLanes) {
+  auto terms = [&](auto mass) SPHARK_INLINE_LAMBDA {
+    for (size_t c = 0; c < n; c += kLanes) {
 #pragma omp simd
-    for (int l = 0; l < kLanes; ++l) {
-      const double q = Exact ? r[c + l] / h : r[c + l] * inv_h;
-      double f, df;
-      profile.Blend(q, &f, &df);
-      tf[c + l] = m[c + l] * f;
-      td[c + l] = m[c + l] * (D * f + q * df);
+      for (int l = 0; l < kLanes; ++l) {
+        const double q = Exact ? r[c + l] / h : r[c + l] * inv_h;
+        double f, df;
+        profile.Blend(q, &f, &df);
+        const double mb = mass(c + l);
+        tf[c + l] = mb * f;
+        td[c + l] = mb * (D * f + q * df);
+      }
     }
-  }
+  };
+  if (mu > 0) terms([mu](size_t) SPHARK_INLINE_LAMBDA { return mu; });
+  else terms([m](size_t c) SPHARK_INLINE_LAMBDA { return m[c]; });
   double sf = 0, sd = 0;
   for (size_t c = 0; c < n; ++c) {
     sf += tf[c];
@@ -151,6 +158,8 @@ SPHARK_CLONES PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread
   // masses side by side.
   double work_radius = 0;
   size_t work_n = 0;  // its size (w.work_r, w.work_m may be longer)
+  const double mu = uniform_mass_;
+  const bool uniform = mu > 0;  // every mass is mu: w.work_m is not filled
   auto select = [&](double radius) SPHARK_INLINE_LAMBDA {
     work_radius = radius;
     const double *from_r = widened ? w.cand_r.data() : list_r;
@@ -161,10 +170,17 @@ SPHARK_CLONES PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread
     }
     double *wr = w.work_r.data(), *wm = w.work_m.data();
     size_t m = 0;
-    for (size_t c = 0; c < nfrom; ++c) {  // branch-free compaction
-      wr[m] = from_r[c];
-      wm[m] = mass_[from[c]];
-      m += from_r[c] < radius;
+    if (uniform) {  // the masses are not needed
+      for (size_t c = 0; c < nfrom; ++c) {  // branch-free compaction
+        wr[m] = from_r[c];
+        m += from_r[c] < radius;
+      }
+    } else {
+      for (size_t c = 0; c < nfrom; ++c) {
+        wr[m] = from_r[c];
+        wm[m] = mass_[from[c]];
+        m += from_r[c] < radius;
+      }
     }
     work_n = m;
     // The vectorised loop runs over whole lane blocks: far away and massless, exact zero terms.
@@ -179,11 +195,19 @@ SPHARK_CLONES PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread
     work_radius = radius;
     double *wr = w.work_r.data(), *wm = w.work_m.data();
     size_t m = 0;
-    for (size_t c = 0; c < work_n; ++c) {
-      const double r = wr[c], mb = wm[c];
-      wr[m] = r;
-      wm[m] = mb;
-      m += r < radius;
+    if (uniform) {
+      for (size_t c = 0; c < work_n; ++c) {
+        const double r = wr[c];
+        wr[m] = r;
+        m += r < radius;
+      }
+    } else {
+      for (size_t c = 0; c < work_n; ++c) {
+        const double r = wr[c], mb = wm[c];
+        wr[m] = r;
+        wm[m] = mb;
+        m += r < radius;
+      }
     }
     work_n = m;
     for (size_t c = m; c < LanePadded(m); ++c) {
@@ -205,7 +229,7 @@ SPHARK_CLONES PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread
   for (PetscInt it = 0; it < opts_.h_max_iter && !converged; ++it) {
     cover_support();
     double sum_f, sum_dh;
-    DensitySums<D, Profile, false>(profile, w.work_r.data(), w.work_m.data(), work_n, h,
+    DensitySums<D, Profile, false>(profile, w.work_r.data(), w.work_m.data(), mu, work_n, h,
                                    w.term_f.data(), w.term_d.data(), &sum_f, &sum_dh);
     const double inv_h = 1.0 / h;
     const double ihd = pow_d(inv_h);
@@ -261,7 +285,7 @@ SPHARK_CLONES PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread
   // rho and Omega at the converged h (exact q = r / h).
   cover_support();
   double sum_f, sum_dh;
-  DensitySums<D, Profile, true>(profile, w.work_r.data(), w.work_m.data(), work_n, h,
+  DensitySums<D, Profile, true>(profile, w.work_r.data(), w.work_m.data(), mu, work_n, h,
                                 w.term_f.data(), w.term_d.data(), &sum_f, &sum_dh);
   const double ihd = pow_d(1.0 / h);
   const double rho = sigma * ihd * sum_f, drho = -sigma * ihd / h * sum_dh;
