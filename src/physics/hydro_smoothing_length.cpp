@@ -71,19 +71,6 @@ SPHARK_INLINE void DensitySums(const Profile &profile, const double *r, const do
 }
 }  // namespace
 
-// The cube root of x near 1: for |x - 1| <= 1/64 the binomial series of (1 + e)^(1/3) to e^7
-// (the first term left out, -935/59049 e^8, is below 6e-17: within an ulp of the cube root),
-// evaluated by Estrin's scheme; std::cbrt elsewhere. The Newton steps of the h solve near the
-// root take this branch: a few multiplications instead of a libm call.
-inline double CbrtNearOne(double x) {
-  const double e = x - 1.0;
-  if (!(std::fabs(e) <= 1.0 / 64)) return std::cbrt(x);
-  constexpr double c1 = 1.0 / 3, c2 = -1.0 / 9, c3 = 5.0 / 81, c4 = -10.0 / 243, c5 = 22.0 / 729,
-                   c6 = -154.0 / 6561, c7 = 374.0 / 19683;
-  const double e2 = e * e, e4 = e2 * e2;
-  return (1.0 + c1 * e) + e2 * (c2 + c3 * e) + e4 * ((c4 + c5 * e) + e2 * (c6 + c7 * e));
-}
-
 // The candidates of particle a within `radius` from the tree of the last build, sorted by index,
 // with their current distances (for an h that outgrew its list).
 void Hydro::ListCandidates(PetscInt a, int thread, double radius) {
@@ -254,7 +241,7 @@ SPHARK_CLONES PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread
     // fewer steps than Newton on g(h), whose m_a eta^d / h^d term is strongly curved.
     const double dgdx = rho + h / D * drho;
     const double ratio = 1 - g / dgdx;  // x_new / x
-    double hn = D == 1 ? h * ratio : D == 2 ? h * std::sqrt(ratio) : h * CbrtNearOne(ratio);
+    double hn = D == 1 ? h * ratio : D == 2 ? h * std::sqrt(ratio) : h * std::cbrt(ratio);
     const bool newton = dgdx > 0 && ratio > 0;
     // A Newton step small enough: converged (tested before the bracket: a step that rounds to
     // nothing would otherwise fail the "inside the bracket" test and become a bisection).
