@@ -44,6 +44,29 @@ void Noise(const std::vector<double> &rho, double *rms, double *max, double *mea
   *mean = m;
 }
 
+// Why the relaxation stops after this step's F (nullptr: it goes on): the density noise below
+// -relax_rho_tol, the rms velocity below -relax_v_tol (not at the start, where it is 0), or
+// the step limit.
+const char *StopReason(const GlassOptions &o, PetscInt step, double rms, double vrms) {
+  if (o.rho_tol > 0 && rms < o.rho_tol) return "rho_tol";
+  if (step > 0 && o.v_tol > 0 && vrms < o.v_tol) return "v_tol";
+  if (step >= o.max_steps) return "max_steps";
+  return nullptr;
+}
+
+// The damped kick and the drift of n particles of the state y (F in f), wrapped into the box.
+void KickDampDrift(const GlassOptions &o, const StateLayout &layout, const Box &box, int dim, PetscInt n,
+                   double dt, const double *f, double *y) {
+  const int bs = layout.bs;
+  for (PetscInt i = 0; i < n; ++i)
+    for (int k = 0; k < dim; ++k) {
+      double &v = y[(size_t)i * bs + layout.v + k];
+      double &x = y[(size_t)i * bs + layout.r + k];
+      v = (1 - o.damping) * (v + dt * f[(size_t)i * bs + layout.v + k]);
+      x = box.wrap(k, x + dt * v);
+    }
+}
+
 // The relaxation of RelaxGlass on the ranks of comm (every rank holds the same start in
 // *parts): each rank owns a box of the recursive bisection (AssignOwnersOrb), F is the
 // distributed hydro's (ghosts through its PetscSF; include/sphark/distributed_hydro.hpp), the
@@ -102,23 +125,11 @@ PetscErrorCode RelaxDistributed(MPI_Comm comm, const GlassOptions &o, const Hydr
     vrms = std::sqrt(sums[1] / (double)total);  // c_s = 1
     if (step == 0) rep->rho_rms_start = rms;
     if (monitor && o.monitor_every > 0 && step % o.monitor_every == 0) monitor(step, rms, vrms);
-    if (o.rho_tol > 0 && rms < o.rho_tol) {
-      rep->stopped = "rho_tol";
+    if (const char *why = StopReason(o, step, rms, vrms)) {
+      rep->stopped = why;
       break;
     }
-    if (step > 0 && o.v_tol > 0 && vrms < o.v_tol) {
-      rep->stopped = "v_tol";
-      break;
-    }
-    if (step >= o.max_steps) break;
-    const double dt = o.cfl * hmin;  // h / c_s with c_s = 1
-    for (PetscInt i = 0; i < n; ++i)
-      for (int k = 0; k < dim; ++k) {
-        double &v = y[(size_t)i * bs + layout.v + k];
-        double &x = y[(size_t)i * bs + layout.r + k];
-        v = (1 - o.damping) * (v + dt * f[(size_t)i * bs + layout.v + k]);
-        x = p.box.wrap(k, x + dt * v);
-      }
+    KickDampDrift(o, layout, p.box, dim, n, o.cfl * hmin, f.data(), y.data());  // dt = h / c_s, c_s = 1
   }
   std::vector<double> x((size_t)n * 3, 0.0);
   for (PetscInt i = 0; i < n; ++i)
@@ -220,25 +231,13 @@ PetscErrorCode RelaxGlass(MPI_Comm comm, const GlassOptions &o, ParticleSet *par
     vrms = std::sqrt(v2 / (double)total);  // c_s = 1
     if (step == 0) rep->rho_rms_start = rms;
     if (monitor && o.monitor_every > 0 && step % o.monitor_every == 0) monitor(step, rms, vrms);
-    if (o.rho_tol > 0 && rms < o.rho_tol) {
-      rep->stopped = "rho_tol";
+    if (const char *why = StopReason(o, step, rms, vrms)) {
+      rep->stopped = why;
       break;
     }
-    if (step > 0 && o.v_tol > 0 && vrms < o.v_tol) {
-      rep->stopped = "v_tol";
-      break;
-    }
-    if (step >= o.max_steps) break;
     double hmin = hydro.last().h[0];
     for (double hh : hydro.last().h) hmin = std::min(hmin, hh);
-    const double dt = o.cfl * hmin;  // h / c_s with c_s = 1
-    for (PetscInt a = 0; a < total; ++a)
-      for (int k = 0; k < dim; ++k) {
-        double &v = y[(size_t)a * bs + layout.v + k];
-        double &x = y[(size_t)a * bs + layout.r + k];
-        v = (1 - o.damping) * (v + dt * f[(size_t)a * bs + layout.v + k]);
-        x = p.box.wrap(k, x + dt * v);
-      }
+    KickDampDrift(o, layout, p.box, dim, total, o.cfl * hmin, f.data(), y.data());  // dt = h / c_s, c_s = 1
   }
   for (PetscInt a = 0; a < total; ++a)
     for (int k = 0; k < dim; ++k) p.x[3 * (size_t)a + k] = p.box.wrap(k, y[(size_t)a * bs + layout.r + k]);
