@@ -39,7 +39,9 @@ with tempfile.TemporaryDirectory() as tmp:
             de[t_end, fine] = abs(r["energy"]) if ok else float("nan")
             m = re.search(r"Time bins: \d+ particle updates, (\d+) ticks, (\d+) wake-ups", r["log"])
             if t_end == "0.0025" and fine == "0" and m:
-                check(int(m.group(2)) == 0, f"the first {m.group(1)} ticks wake nobody ({m.group(2)} wake-ups)")
+                # The wake-up reaches 1.3 h (include/sphark/active_physics.hpp): it fires in these
+                # ticks (it did not when it reached the pairs only) and the error stays (below).
+                check(int(m.group(2)) > 0, f"the first {m.group(1)} ticks wake some particles ({m.group(2)} wake-ups; measured 96)")
     check(de["0.0025", "0"] > 1.5e-3, f"without the fine start the energy is off by {de['0.0025', '0']:.2e} > 1.5e-3 "
           "after 8 ticks (measured 2.0e-3)")
     check(de["0.0025", "1"] < 1e-3, f"with it by {de['0.0025', '1']:.2e} < 1e-3 (measured 6.9e-4)")

@@ -11,8 +11,8 @@ between single rate and kdkbins from the spread of the stable steps at the start
   -ts_view.
 - An explicit -ts_type is honoured; a bad -ts_auto_spread is refused; -help lists the options.
 - The issue's target on Sedov 3-D 32^3 at gamma 1.4 with the shipped options: particle updates
-  <= 1.5 x SWIFT's 0.55 M, L1(rho, all) <= 0.165, |dE/E| <= 1e-3 (measured 0.63 M, 0.1618,
-  7.9e-4). Its wall-time target is a figure of bench/multirate.py, not a test.
+  <= 1.5 x SWIFT's 0.55 M, L1(rho, all) <= 0.165, |dE/E| <= 1e-3 (measured 0.62 M, 0.1619,
+  8.6e-4). Its wall-time target is a figure of bench/multirate.py, not a test.
 
 Usage: script_ts_auto.py SPHARK_EXE SOURCE_DIR   (about 15 s on one thread)
 """
@@ -81,8 +81,8 @@ with tempfile.TemporaryDirectory() as tmp:
     l1 = re.findall(r"L1\(rho,all\) (\S+)", r["log"])
     if check(r["rc"] == 0 and m and l1, "sedov3d 32^3 gamma 1.4 as shipped runs kdkbins" + why(r)):
         updates, l1_all = int(m.group(1)), float(l1[-1])
-        check(updates <= 1.5 * 0.55e6, f"particle updates {updates / 1e6:.3f} M <= 1.5 x SWIFT's 0.55 M (measured 0.63 M)")
-        check(l1_all <= 0.165, f"L1(rho, all) {l1_all:.4f} <= 0.165 (measured 0.1618)")
-        check(abs(r["energy"]) <= 1e-3, f"|dE/E| {abs(r['energy']):.2e} <= 1e-3 (measured 7.9e-4)")
+        check(updates <= 1.5 * 0.55e6, f"particle updates {updates / 1e6:.3f} M <= 1.5 x SWIFT's 0.55 M (measured 0.62 M)")
+        check(l1_all <= 0.165, f"L1(rho, all) {l1_all:.4f} <= 0.165 (measured 0.1619)")
+        check(abs(r["energy"]) <= 1e-3, f"|dE/E| {abs(r['energy']):.2e} <= 1e-3 (measured 8.6e-4)")
 
 checks.finish()

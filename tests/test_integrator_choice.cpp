@@ -46,8 +46,8 @@ TEST(IntegratorChoice, MultirateAboveTheThresholdWhereKdkbinsCanRun) {
   EXPECT_EQ(c.type, "kdkbins");
   EXPECT_NE(c.reason.find("> 4"), std::string::npos) << c.reason;
   s.spread = 1e4;
-  c = ChooseIntegrator(s, 4, "more than one MPI rank", "arkode");
+  c = ChooseIntegrator(s, 4, "implicit physics is on", "arkode");
   EXPECT_FALSE(c.multirate);
   EXPECT_EQ(c.type, "arkode");
-  EXPECT_EQ(c.reason.find("more than one MPI rank"), 0u) << c.reason;
+  EXPECT_EQ(c.reason.find("implicit physics is on"), 0u) << c.reason;
 }

@@ -39,6 +39,7 @@
 #include "sphark/distributed_hydro.hpp"
 #include "sphark/glass.hpp"
 #include "sphark/problem.hpp"
+#include "sphark/timebins.hpp"
 
 namespace {
 
@@ -313,6 +314,8 @@ struct Final {
   std::vector<double> x, v, e, alpha, alpha_u;  // alpha, alpha_u: the switches' (or empty)
   double speed = 0;  // the largest signal speed |v| + c
   PetscInt steps = 0;
+  PetscBool kdk = PETSC_FALSE;  // -ts_type kdkbins: its counters (summed over the ranks)
+  sphark::TimeBinStats bins;
   PetscInt newton = 0, linear = 0;  // the TS's nonlinear (SNES) and linear (KSP) iterations
   PetscInt colours = 0;             // the coloured Jacobian's colours (0 without it)
 };
@@ -341,6 +344,7 @@ void Run(MPI_Comm comm, const std::string &scene, const std::string &extra, Fina
   ASSERT_EQ(TSSetFromOptions(ts), 0);
   ASSERT_EQ(TSSolve(ts, Y), 0);
   ASSERT_EQ(TSGetStepNumber(ts, &out->steps), 0);
+  ASSERT_EQ(sphark::GetTimeBinStats(ts, &out->bins, &out->kdk), 0);
   ASSERT_EQ(TSGetSNESIterations(ts, &out->newton), 0);
   ASSERT_EQ(TSGetKSPIterations(ts, &out->linear), 0);
   {
@@ -422,6 +426,19 @@ void CompareRuns(const std::string &scene, const std::string &extra, bool round_
       const Differences r = Compare(one, many);
       for (int i = 0; i < 5; ++i) EXPECT_LE(r.d[i], tol[i]) << scene << " " << names[i] << " on " << k << " ranks";
       EXPECT_EQ(one.steps, many.steps) << scene << " on " << k << " ranks";
+      // Individual time steps: the same active sets and levels (the same particle updates,
+      // wake-ups and steps begun per level; the h solves are the active ones' list members, a
+      // cost that depends on the lists' skin, so not compared).
+      EXPECT_EQ(one.kdk, many.kdk);
+      if (one.kdk && many.kdk) {
+        EXPECT_EQ(one.bins.particle_updates, many.bins.particle_updates) << scene << " on " << k << " ranks";
+        EXPECT_EQ(one.bins.woken, many.bins.woken) << scene << " on " << k << " ranks";
+        EXPECT_EQ(one.bins.per_level, many.bins.per_level) << scene << " on " << k << " ranks";
+        if (WorldRank() == 0)
+          std::printf("  run %-12s %d ranks, kdkbins: %lld particle updates, %lld wake-ups (one rank: %lld, %lld)\n",
+                      scene.c_str(), k, (long long)many.bins.particle_updates, (long long)many.bins.woken,
+                      (long long)one.bins.particle_updates, (long long)one.bins.woken);
+      }
       if (iterations) {  // the same Newton and linear iterations (PC and Jacobian as one rank's)
         EXPECT_EQ(one.newton, many.newton) << scene << " Newton iterations on " << k << " ranks";
         EXPECT_EQ(one.linear, many.linear) << scene << " linear iterations on " << k << " ranks";
@@ -472,6 +489,18 @@ TEST(Parallel, SwitchesSod3DIndependentOfRanks) {
 // conduction in a static medium, and viscosity with its heating in a moving one.
 TEST(Parallel, ImexDiffusionIndependentOfRanks) { CompareRuns("diffusion1d", "-scene_n 200 -ts_max_time 0.05"); }
 TEST(Parallel, ImexShearWaveIndependentOfRanks) { CompareRuns("shearwave2d", "-scene_n 16 -ts_max_time 0.02"); }
+
+// Individual time steps (-ts_type kdkbins, F on an active subset with ghosts): Sedov 3-D as
+// shipped (-ts_type auto picks kdkbins at CFL 0.2 on every rank count; SPHENIX's conductivity
+// switch) and Sedov 2-D, explicitly, with and without SPHENIX's viscosity switch (its rate reads
+// the neighbours' accelerations of their last kick, exchanged with the ghosts).
+TEST(Parallel, KdkSedov3DIndependentOfRanks) { CompareRuns("sedov3d", "-scene_n 12 -ts_max_time 0.05"); }
+TEST(Parallel, KdkSedov2DIndependentOfRanks) {
+  CompareRuns("sedov2d", "-scene_n 32 -ts_max_time 0.02 -ts_type kdkbins -sph_cfl 0.2");
+}
+TEST(Parallel, KdkSwitchesSedov2DIndependentOfRanks) {
+  CompareRuns("sedov2d", "-scene_n 32 -ts_max_time 0.02 -ts_type kdkbins -sph_cfl 0.2 -sph_av_switch cullen-dehnen -sph_ac_switch sphenix");
+}
 
 // The IAD scheme with the viscosity on reconstructed velocities: each ghost's matrix C_a and
 // velocity gradient come from its owner (a ghost's own gather set is cut at the layer's edge).
@@ -551,8 +580,8 @@ TEST(Parallel, GlassRelaxationIndependentOfRanks) {
 // twice. Between segments Problem::Migrate moves the particles to their new owners and
 // restarts the TS; the one-rank run restarts its TS at the same times (TSReset), so both take
 // the same steps.
-void Advect(MPI_Comm comm, std::vector<double> *final_v, std::vector<double> *final_x, int *min_changes,
-            int *migrations, double *conservation) {
+void Advect(MPI_Comm comm, const char *type, double cfl, std::vector<double> *final_v, std::vector<double> *final_x,
+            int *min_changes, int *migrations, double *conservation) {
   const int n = 120;
   sphark::HydroInitialState s;
   s.parts.box.dim = 1;
@@ -570,6 +599,7 @@ void Advect(MPI_Comm comm, std::vector<double> *final_v, std::vector<double> *fi
   }
   sphark::HydroOptions ho;
   ho.gamma = 5.0 / 3.0;
+  if (cfl > 0) ho.cfl = cfl;
   sphark::Problem problem(comm);
   ASSERT_EQ(problem.SetPhysics(ho), 0);
   ASSERT_EQ(problem.SetParticles(s), 0);
@@ -580,6 +610,7 @@ void Advect(MPI_Comm comm, std::vector<double> *final_v, std::vector<double> *fi
   ASSERT_EQ(TSCreate(comm, &ts), 0);
   ASSERT_EQ(TSSetType(ts, TSRK), 0);
   ASSERT_EQ(problem.SetUpTS(ts, Y), 0);
+  ASSERT_EQ(TSSetType(ts, type), 0);  // after SetUpTS, which registers sphark's types
   ASSERT_EQ(TSSetFromOptions(ts), 0);
   int size;
   MPI_Comm_size(comm, &size);
@@ -635,19 +666,21 @@ void Advect(MPI_Comm comm, std::vector<double> *final_v, std::vector<double> *fi
   VecDestroy(&Y);
 }
 
-TEST(Parallel, MigrationConservesAndMatchesOneRank) {
+// type: the TS type (kdkbins: a new time line in every segment, all bins synchronised at its
+// end, where the particles migrate), cfl its -sph_cfl (0: the default).
+void MigrationMatchesOneRank(const char *type, double cfl) {
   ASSERT_EQ(PetscOptionsClear(nullptr), 0);
   std::vector<double> v1, x1;
   int changes1, migrations1;
   double cons1;
-  Advect(PETSC_COMM_SELF, &v1, &x1, &changes1, &migrations1, &cons1);
+  Advect(PETSC_COMM_SELF, type, cfl, &v1, &x1, &changes1, &migrations1, &cons1);
   for (int k = 2; k <= WorldSize(); ++k) {
     MPI_Comm comm = FirstRanks(k);
     if (comm != MPI_COMM_NULL) {
       std::vector<double> v, x;
       int changes, migrations;
       double cons;
-      Advect(comm, &v, &x, &changes, &migrations, &cons);
+      Advect(comm, type, cfl, &v, &x, &changes, &migrations, &cons);
       bool sv, sx;
       const double dv = RelDiff(v1, v, &sv), dx = RelDiff(x1, x, &sx);
       EXPECT_LE(dv, 1e-12) << k << " ranks";
@@ -655,14 +688,17 @@ TEST(Parallel, MigrationConservesAndMatchesOneRank) {
       EXPECT_GE(changes, 2) << "every particle should change owner at least twice on " << k << " ranks";
       EXPECT_LE(cons, 1e-14) << "mass, momentum, energy across the migrations on " << k << " ranks";
       if (WorldRank() == 0)
-        std::printf("  advection %d ranks: %d migrations, each particle changed owner >= %d times, totals "
+        std::printf("  advection (%s) %d ranks: %d migrations, each particle changed owner >= %d times, totals "
                     "across migrations to %.1e, final x %.1e v %.1e from one rank%s\n",
-                    k, migrations, changes, cons, dx, dv, sv && sx ? " (bit for bit)" : "");
+                    type, k, migrations, changes, cons, dx, dv, sv && sx ? " (bit for bit)" : "");
       MPI_Comm_free(&comm);
     }
     MPI_Barrier(PETSC_COMM_WORLD);
   }
 }
+
+TEST(Parallel, MigrationConservesAndMatchesOneRank) { MigrationMatchesOneRank(TSRK, 0); }
+TEST(Parallel, KdkMigrationConservesAndMatchesOneRank) { MigrationMatchesOneRank("kdkbins", 0.25); }
 
 // What does not run on more than one rank yet says so (on every rank), and does not hang.
 TEST(Parallel, RefusesWhatIsNotDistributedYet) {
@@ -670,7 +706,7 @@ TEST(Parallel, RefusesWhatIsNotDistributedYet) {
   ASSERT_EQ(PetscOptionsClear(nullptr), 0);
   const std::string file = std::string(SPHARK_SOURCE_DIR) + "/options/sod1d.opts";
   ASSERT_EQ(PetscOptionsInsertFile(PETSC_COMM_SELF, nullptr, file.c_str(), PETSC_TRUE), 0);
-  ASSERT_EQ(PetscOptionsInsertString(nullptr, "-ts_type kdkbins"), 0);
+  ASSERT_EQ(PetscOptionsInsertString(nullptr, "-ts_type mri"), 0);
   sphark::Problem problem(PETSC_COMM_WORLD);
   ASSERT_EQ(problem.SetFromOptions(), 0);
   ASSERT_EQ(problem.SetPhysicsFromOptions(), 0);
@@ -685,7 +721,7 @@ TEST(Parallel, RefusesWhatIsNotDistributedYet) {
   ASSERT_EQ(problem.CreateState(&Y), 0);
   ASSERT_EQ(TSCreate(PETSC_COMM_WORLD, &ts), 0);
   ASSERT_EQ(problem.SetUpTS(ts, Y), 0);
-  EXPECT_NE(TSSetFromOptions(ts), 0);  // individual time steps (F on an active subset): one rank only
+  EXPECT_NE(TSSetFromOptions(ts), 0);  // rate classes (MRIStep): one rank only
   TSDestroy(&ts);
   VecDestroy(&Y);
   PetscOptionsClear(nullptr);

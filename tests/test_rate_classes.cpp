@@ -6,11 +6,14 @@
 //    neighbours, independent of N.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <random>
 #include <vector>
 
+#include "sphark/active_physics.hpp"
 #include "sphark/hydro.hpp"
 #include "sphark/rate_classes.hpp"
 
@@ -358,4 +361,47 @@ TEST(RhsActive, PairWorkIsProportionalToActiveParticlesNotToN) {
   EXPECT_NEAR((double)cost[1].density_pairs / cost[0].density_pairs, 1.0, 0.1);
   // ... and a small fraction of the full F's.
   EXPECT_LT(cost[1].density_pairs + cost[1].force_pairs, 0.05 * entries[1]);
+}
+
+// The wake-up's relation r_ab < max(1.3 h_a, h_b) (ForEachWakeable): the filtered list where a's
+// list covers 1.3 h_a, a tree query where it does not; both give the set of a search over all
+// particles, on a moved state (lists kept from the earlier one). Skin 0.6: most lists cover the
+// reach; skin 0.3: hardly any (the tree query).
+TEST(RhsActive, WakeReachFromTheListsEqualsTheFullSearch) {
+  for (double skin : {0.6, 0.3}) {
+    Lattice p(10, 23);
+    const PetscInt n = (PetscInt)p.mass.size(), bs = p.layout.bs;
+    HydroOptions o = Physics();
+    o.neighbour_skin = skin;
+    Hydro hydro;
+    ASSERT_EQ(hydro.Setup(o, p.box, p.mass, p.layout), 0);
+    std::vector<double> f(p.y.size());
+    ASSERT_EQ(hydro.Rhs(p.y.data(), f.data()), 0);
+    const PetscInt builds = hydro.rebuilds();
+    std::vector<double> moved = p.y;
+    for (PetscInt a = 0; a < n; ++a)
+      for (int k = 0; k < 3; ++k) moved[a * bs + p.layout.r + k] += 0.1 * (1.0 / 16) * moved[a * bs + p.layout.v + k] / 0.05;
+    ASSERT_EQ(hydro.Rhs(moved.data(), f.data()), 0);  // every h fresh, the lists of the first state
+    ASSERT_EQ(hydro.rebuilds(), builds) << "the move should stay within the skin";
+    const double *x = hydro.wrapped_positions().data();
+    const std::vector<double> &h = hydro.last().h;
+    std::int64_t fallbacks = 0, nonempty = 0;
+    for (PetscInt a = 0; a < n; ++a) {
+      std::vector<PetscInt> got, want;
+      ForEachWakeable(hydro, a, [&](PetscInt b) { got.push_back(b); }, &fallbacks);
+      for (PetscInt b = 0; b < n; ++b) {
+        const double r = std::max(kWakeReach * h[a], h[b]);
+        if (b != a && hydro.box().distance2(&x[3 * (size_t)a], &x[3 * (size_t)b]) < r * r) want.push_back(b);
+      }
+      std::sort(got.begin(), got.end());
+      ASSERT_EQ(got, want) << "particle " << a << ", skin " << skin;
+      nonempty += !want.empty();
+    }
+    EXPECT_EQ(nonempty, n);
+    if (skin > 0.5)
+      EXPECT_LT(fallbacks, n / 2) << "most lists should cover the reach";
+    else
+      EXPECT_GT(fallbacks, n / 2) << "most lists should not cover the reach";
+    std::printf("skin %.1f: wake reach of %d particles, %lld by the tree query\n", skin, (int)n, (long long)fallbacks);
+  }
 }

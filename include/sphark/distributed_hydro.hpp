@@ -47,6 +47,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "sphark/active_physics.hpp"
 #include "sphark/hydro.hpp"
 
 namespace sphark {
@@ -144,6 +145,34 @@ class DistributedHydro {
   // The CFL limit cfl * min h / v_sig over all ranks. Collective.
   PetscErrorCode CflTimeStep(const double *y, double *dt);
 
+  // F on an active subset of the owned particles (src/parallel/distributed_active.cpp), as
+  // Hydro::RhsActive with others_in_f: rows active[0..k) (owned indices, ascending) of f (the
+  // owned rows) at y; the other rows hold each particle's derivatives of its last update and
+  // are left as they are. The active particles and their list members, on every rank, are
+  // marked, the marks collected on the owners (a PetscSF reduction), and each owner solves h
+  // and rho of its marked particles from their last h; then the ghosts' h, rho, Omega (and
+  // switch factors, and with cullen-dehnen the rows' accelerations) from their owners, and the
+  // force pass of the active ones. The first call (no h yet) is a full evaluation. Collective.
+  PetscErrorCode RhsActive(const double *y, const PetscInt *active, PetscInt k, double *f,
+                           Hydro::ActiveCost *cost);
+  double h(PetscInt i) const { return h_own_[i]; }          // owned particle i, last solve
+  double v_sig(PetscInt i) const { return v_sig_own_[i]; }  // owned particle i, last force pass
+  // The neighbour reductions of include/sphark/active_physics.hpp over the local set of the
+  // last RhsActive (values to the ghosts by a broadcast, back to the owners by a reduction).
+  PetscErrorCode PartnerMax(const int *value, const PetscInt *targets, PetscInt k, int *out);
+  PetscErrorCode PartnerMark(const PetscInt *sources, PetscInt k, char *mark);
+  PetscErrorCode SpreadMax(const int *value, const PetscInt *sources, PetscInt k, int *out,
+                           std::vector<PetscInt> *touched);
+  MPI_Comm comm() const { return comm_; }
+  const StateLayout &layout() const { return layout_; }
+  const HydroOptions &options() const { return opts_; }
+  int dim() const { return box_.dim; }
+  // A new -sph_cfl after Setup (-ts_type auto's multirate choice).
+  void SetCfl(double cfl) { opts_.cfl = cfl; }
+  // The local sets hold every particle within reach x h of an owned one (1: the pairs of F;
+  // kdkbins: kWakeReach, the wake-up's relation, include/sphark/active_physics.hpp).
+  void SetReach(double reach) { reach_ = reach; }
+
   // After a migration (the owned set changed with Setup): the owned particles' last h, so the
   // first pattern is built around them.
   void SetSmoothingLengths(const std::vector<double> &h) {
@@ -180,6 +209,7 @@ class DistributedHydro {
   PetscErrorCode View(bool per_rank) const;
 
  private:
+  PetscErrorCode EnsurePattern(const double *y, double *D);
   // Values per ghost of the IAD exchange: C_a (9) and with -sph_av_reconstruct (grad v)_a (9).
   int IadValues() const { return opts_.scheme == Scheme::kIad ? (opts_.av_reconstruct ? 18 : 9) : 0; }
   PetscErrorCode Evaluate(const double *y, double *f, bool forces);
@@ -196,6 +226,7 @@ class DistributedHydro {
   Box box_;
   StateLayout layout_;
   double factor_ = 1.3;  // R = factor h
+  double reach_ = 1;      // ... times reach (SetReach)
   double eta_ = 2.2;      // h = eta (m / rho)^(1/d)
   PetscInt n_own_ = 0, n_loc_ = 0;
   std::vector<double> mass_own_;
@@ -221,6 +252,40 @@ class DistributedHydro {
   std::vector<double> y_loc_, f_loc_, send3_, recv3_, send1_, recv1_, f_scratch_, send_iad_, recv_iad_;
   std::vector<double> last_y_;
   bool last_valid_ = false;
+  // RhsActive's: marks of the local set and of the owned, the local indices of the active and
+  // of the owned marked ones, of the marked local set; the integers of the reductions.
+  std::vector<int> mark_loc_, mark_own_, int_loc_, int_own_;
+  std::vector<PetscInt> active_loc_, solve_loc_, set_loc_;
+};
+
+// The physics of individual time steps (include/sphark/active_physics.hpp) over the ranks.
+class DistributedActivePhysics : public ActivePhysics {
+ public:
+  explicit DistributedActivePhysics(DistributedHydro *d) : d_(d) {}
+  MPI_Comm comm() const override { return d_->comm(); }
+  PetscInt size() const override { return d_->owned(); }
+  const StateLayout &layout() const override { return d_->layout(); }
+  const HydroOptions &options() const override { return d_->options(); }
+  int dim() const override { return d_->dim(); }
+  PetscErrorCode RhsActive(const double *y, const PetscInt *active, PetscInt k, double *f,
+                           Hydro::ActiveCost *cost) override {
+    return d_->RhsActive(y, active, k, f, cost);
+  }
+  double h(PetscInt a) const override { return d_->h(a); }
+  double v_sig(PetscInt a) const override { return d_->v_sig(a); }
+  PetscErrorCode PartnerMax(const int *value, const PetscInt *targets, PetscInt k, int *out) override {
+    return d_->PartnerMax(value, targets, k, out);
+  }
+  PetscErrorCode PartnerMark(const PetscInt *sources, PetscInt k, char *mark) override {
+    return d_->PartnerMark(sources, k, mark);
+  }
+  PetscErrorCode SpreadMax(const int *value, const PetscInt *sources, PetscInt k, int *out,
+                           std::vector<PetscInt> *touched) override {
+    return d_->SpreadMax(value, sources, k, out, touched);
+  }
+
+ private:
+  DistributedHydro *d_;
 };
 
 }  // namespace sphark

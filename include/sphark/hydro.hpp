@@ -141,6 +141,18 @@ class Hydro {
   // sorted by index), for the time-step limiter of individual steps without an O(N) pass.
   const PetscInt *list_begin(PetscInt a) const { return verlet_.begin(a); }
   const PetscInt *list_end(PetscInt a) const { return verlet_.end(a); }
+  // The radius within which list(a) holds every particle at the positions of the last
+  // evaluation (VerletList::Coverage with a's and the largest displacement since the build).
+  double list_coverage(PetscInt a) const { return verlet_.Coverage(a, disp_[a], d_max_); }
+  // Calls fn(b) for every b != a with r_ab < radius at the positions of the last evaluation: a
+  // query of the lists' tree, not the lists (radius may exceed what the lists cover).
+  template <class Fn>
+  void ForEachWithin(PetscInt a, double radius, Fn &&fn) const {
+    const double r2 = radius * radius;
+    verlet_.ForEachNear(a, radius, d_max_, [&](PetscInt b) {
+      if (b != a && box_.distance2(&xw_[3 * (size_t)a], &xw_[3 * (size_t)b]) < r2) fn(b);
+    });
+  }
 
   // --- Distributed evaluation (src/parallel/distributed_hydro.cpp drives it) ---------------
   // The local particles [0, n) are this rank's owned particles and ghost copies of other
@@ -168,6 +180,21 @@ class Hydro {
   PetscErrorCode GhostedMatrices(const double *y, const PetscInt *owned, PetscInt k);
   PetscErrorCode GhostedForces(const double *y, const PetscInt *owned, PetscInt k, double *f);
   PetscErrorCode GhostedSwitches(const double *y, const PetscInt *owned, PetscInt k, double *f);
+  // F on an active subset with ghosts (src/physics/hydro_active_ghosts.cpp): the phases of
+  // RhsActive between the ghosts' exchanges.
+  //   GhostedActiveMarks:   skin test / lists at y; mark[l] = 1 for the active particles and
+  //                         the members of their lists (n values), 0 for the others;
+  //   GhostedActiveDensity: h and rho of the owned particles set[0..k) (marked on any rank),
+  //                         each Newton solve from its last h, the list distances stored;
+  //   GhostedActiveState:   once the ghosts' h, rho, Omega are in: if the lists of set (the
+  //                         marked particles) no longer cover their h, new lists and *rebuilt
+  //                         (the caller marks again); else the equation of state of set and the
+  //                         switch factors of owned (the solved ones).
+  // Then GhostedForces and GhostedSwitches over the active particles.
+  PetscErrorCode GhostedActiveMarks(const double *y, const PetscInt *active, PetscInt k, int *mark);
+  PetscErrorCode GhostedActiveDensity(const double *y, const PetscInt *set, PetscInt k);
+  PetscErrorCode GhostedActiveState(const double *y, const PetscInt *set, PetscInt nset,
+                                    const PetscInt *owned, PetscInt nowned, bool *rebuilt);
   // After GhostedState: v_sig of the owned particles without the force pass (the CFL limit
   // at a state F was not evaluated at).
   PetscErrorCode GhostedSignalVelocities(const double *y, const PetscInt *owned, PetscInt k);

@@ -15,15 +15,20 @@
 //   steps    new levels of A from dt_a = C h_a / v_sig,a, no longer than the tick allows (a
 //            particle may lengthen its step only where the tick is on the longer step's grid);
 //            the limiter (Saitoh & Makino 2009): at most -kdk_limiter levels slower than any
-//            neighbour; the wake-up (Durier & Dalla Vecchia 2012): an inactive neighbour whose
-//            level is too low gets its step ended at the next tick of the demanded level, and its
-//            half kick corrected to the shortened step;
+//            neighbour (one pass over the neighbours' levels as they stand: the active ones'
+//            from their CFL steps, the others' current ones); the wake-up (Durier & Dalla
+//            Vecchia 2012): an inactive neighbour whose level is too low for the fastest of its
+//            active neighbours gets its step ended at the next tick of the demanded level, and
+//            its half kick corrected to the shortened step, once;
 //   kick 1   A to the half step, v_half = v + a dt_new/2.
 // Who is due comes from per-level lists of particles (SWIFT's time bins): O(due + levels) per
 // tick; the drift is one stream over N, the pair work O(due x neighbours) (Hydro::RhsActive).
 // At the start of a time line (-kdk_fine_start, on by default) every particle takes the finest
 // level in use: the initial state's levels would let cold gas next to a hot region step 4, 16,
 // ... times longer than the hot gas whose pressure is about to reach it.
+// Neighbours are the pairs of F, r_ab < max(h_a, h_b) (include/sphark/active_physics.hpp), not
+// the Verlet lists with their skin, and neither the limiter nor the wake-up depends on the order
+// of the particles: the levels and active sets are the same on any number of MPI ranks.
 // Dissipation makes the forces velocity-dependent, so this is a leapfrog only approximately
 // (docs/multirate.md): energy is conserved to the time-step error, momentum to round-off only
 // where all particles share a step.
@@ -34,6 +39,9 @@
 #include <cstdint>
 #include <vector>
 
+#include <memory>
+
+#include "sphark/active_physics.hpp"
 #include "sphark/hydro.hpp"
 
 namespace sphark {
@@ -57,22 +65,26 @@ struct TimeBinStats {
 
 class TimeBinKDK {
  public:
-  // y: the state (a sequential Vec of hydro's layout; positions, velocities, energies at t0),
-  // advanced in place to each due tick; the run covers [t0, t_end].
+  // y: the state (the owned rows of the physics' layout; positions, velocities, energies at
+  // t0), advanced in place to each due tick; the run covers [t0, t_end]. Collective over the
+  // physics' ranks (every call below too).
+  PetscErrorCode Setup(ActivePhysics *physics, const TimeBinOptions &opts, Vec y, double t0, double t_end);
+  // One rank: the physics of hydro (HydroActivePhysics).
   PetscErrorCode Setup(Hydro *hydro, const TimeBinOptions &opts, Vec y, double t0, double t_end);
   // Advances to the next due tick; *t the time reached. The state in y is then the drifted and
   // predicted state at that time (the full-step values for the particles just kicked).
   PetscErrorCode Step(double *t);
   double time() const { return t0_ + dt_tick_ * (double)now_; }
   bool done() const { return now_ >= end_; }
-  const TimeBinStats &stats() const { return stats_; }
+  const TimeBinStats &stats() const { return stats_; }  // this rank's counts (ticks: all ranks')
   double last_step() const { return last_dt_; }
 
  private:
   PetscErrorCode Force(const std::vector<PetscInt> &active);
   PetscErrorCode NewSteps(const std::vector<PetscInt> &active);
 
-  Hydro *hydro_ = nullptr;
+  ActivePhysics *phys_ = nullptr;
+  std::unique_ptr<HydroActivePhysics> own_phys_;  // Setup(Hydro *)
   TimeBinOptions opts_;
   Vec y_ = nullptr;
   double t0_ = 0, dt_tick_ = 0, last_dt_ = 0;
@@ -91,12 +103,24 @@ class TimeBinKDK {
   std::vector<int> listed_;       // the level whose members a is among
   void Relist(PetscInt a);        // moves a into the members of level_[a]
   std::vector<PetscInt> active_;     // the particles due at the current tick, by index
+  std::vector<int> partner_;         // the limiter: the fastest level among each active one's neighbours
+  std::vector<int> demand_;          // the wake-up: the fastest active neighbour's level (INT_MIN: none)
+  std::vector<PetscInt> limited_;    // the active ones the limiter or the wake-up still asks about
+  std::vector<PetscInt> raised_;     // the limiter: the ones its last sweep raised
+  std::vector<char> mark_;           // the limiter: the partners of those
+  std::vector<PetscInt> touched_;    // the particles whose demand_ was set
   TimeBinStats stats_;
 };
 
 // The TS type "kdkbins" (registered by RegisterTSTypes; src/integrators/ts_kdkbins.cpp): one
 // due tick of TimeBinKDK per TS step. SetMultirateHydro (include/sphark/multirate.hpp) hands it
-// the physics; GetTimeBinStats gives its counters (*is_kdk false for other types).
+// the physics on one rank, SetTimeBinPhysics on several (DistributedActivePhysics,
+// include/sphark/distributed_hydro.hpp); GetTimeBinStats gives its counters summed over the ranks
+// (*is_kdk false for other types; collective).
 PetscErrorCode GetTimeBinStats(TS ts, TimeBinStats *stats, PetscBool *is_kdk);
+PetscErrorCode SetTimeBinPhysics(TS ts, ActivePhysics *physics);
+
+// Counters summed over the ranks of physics (ticks are every rank's already). Collective.
+PetscErrorCode SumTimeBinStats(const ActivePhysics &physics, TimeBinStats *stats);
 
 }  // namespace sphark

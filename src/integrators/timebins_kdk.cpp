@@ -3,6 +3,7 @@
 #include "sphark/timebins.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 
 #include "sphark/rate_classes.hpp"
@@ -17,20 +18,29 @@ constexpr PetscInt kMinParallelStream = 4096;
 PetscErrorCode TimeBinKDK::Setup(Hydro *hydro, const TimeBinOptions &opts, Vec y, double t0,
                                  double t_end) {
   PetscFunctionBeginUser;
+  own_phys_ = std::make_unique<HydroActivePhysics>(hydro);
+  PetscCall(Setup(own_phys_.get(), opts, y, t0, t_end));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TimeBinKDK::Setup(ActivePhysics *physics, const TimeBinOptions &opts, Vec y, double t0,
+                                 double t_end) {
+  PetscFunctionBeginUser;
   PetscCheck(t_end > t0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
              "The end time %g is not after the start %g", t_end, t0);
   PetscCheck(opts.max_level >= 1 && opts.max_level <= 60, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
              "Time bins: max level %" PetscInt_FMT " not in 1..60", opts.max_level);
-  hydro_ = hydro;
+  if (own_phys_.get() != physics) own_phys_.reset();
+  phys_ = physics;
   opts_ = opts;
   y_ = y;
   t0_ = t0;
   end_ = std::int64_t(1) << opts.max_level;
   dt_tick_ = (t_end - t0) / (double)end_;
   now_ = 0;
-  dim_ = hydro->kernel().dim();
-  bs_ = hydro->layout().bs;
-  const PetscInt n = hydro->size();
+  dim_ = physics->dim();
+  bs_ = physics->layout().bs;
+  const PetscInt n = physics->size();
   PetscInt len;
   PetscCall(VecGetLocalSize(y, &len));
   PetscCheck(len == n * bs_, PETSC_COMM_SELF, PETSC_ERR_ARG_SIZ,
@@ -49,7 +59,9 @@ PetscErrorCode TimeBinKDK::Setup(Hydro *hydro, const TimeBinOptions &opts, Vec y
   slot_.assign(n, -1);
   listed_.assign(n, 0);
   kicked_.clear();
-  const StateLayout &lay = hydro->layout();
+  demand_.assign(n, INT_MIN);
+  touched_.clear();
+  const StateLayout &lay = physics->layout();
   for (int j = 0; j < bs_; ++j)
     if (j < lay.r || j >= lay.r + dim_) kicked_.push_back(j);
   stats_ = TimeBinStats();
@@ -68,8 +80,7 @@ PetscErrorCode TimeBinKDK::Force(const std::vector<PetscInt> &active) {
   Hydro::ActiveCost cost;
   // f_ keeps every particle's derivatives of its last kick: what the viscosity switch of the
   // active ones reads of an inactive neighbour (its acceleration; SWIFT's time bins likewise).
-  PetscCall(hydro_->RhsActive(state_.data(), active.data(), (PetscInt)active.size(), f_.data(), &cost,
-                              /*others_in_f=*/true));
+  PetscCall(phys_->RhsActive(state_.data(), active.data(), (PetscInt)active.size(), f_.data(), &cost));
   stats_.solved += cost.solved;
   stats_.pair_entries += (std::int64_t)cost.density_pairs + cost.force_pairs;
   for (PetscInt a : active)
@@ -79,24 +90,54 @@ PetscErrorCode TimeBinKDK::Force(const std::vector<PetscInt> &active) {
 }
 
 // New levels for the active particles (CFL, alignment, limiter), the wake-up of their inactive
-// neighbours, and the first half kick of the active ones.
+// neighbours, and the first half kick of the active ones. Every decision reads the pairs of F
+// and the levels as they stand (no particle order), so it is the same on any number of ranks.
 PetscErrorCode TimeBinKDK::NewSteps(const std::vector<PetscInt> &active) {
   PetscFunctionBeginUser;
   const int L = (int)opts_.max_level, delta = (int)opts_.limiter;
-  const HydroAuxiliaries &aux = hydro_->last();
-  const double cfl = hydro_->options().cfl, T = dt_tick_ * (double)end_;
+  const double cfl = phys_->options().cfl, T = dt_tick_ * (double)end_;
   for (PetscInt a : active) {
-    int level = LevelOfStep(cfl * aux.h[a] / aux.v_sig[a], T, L);
+    int level = LevelOfStep(cfl * phys_->h(a) / phys_->v_sig(a), T, L);
     // A step starts on its own grid: the tick must be a multiple of its length.
     while (level < L && now_ % LevelTicks(level, L) != 0) ++level;
     level_[a] = level;
   }
-  // Limiter: no active particle more than delta levels slower than a neighbour.
-  for (PetscInt a : active) {
-    int level = level_[a];
-    for (const PetscInt *b = hydro_->list_begin(a); b != hydro_->list_end(a); ++b)
-      level = std::max(level, level_[*b] - delta);
-    level_[a] = level;
+  // Limiter: no active particle more than delta levels slower than a neighbour, at the
+  // neighbours' levels as they stand (the active ones' just set, the others' current).
+  // No partner is finer than the finest level of all, L_max (the sweeps raise levels to at most
+  // L_max - delta): a particle at L_max - delta or above is never raised, so the sweeps ask only
+  // about the others; and a sweep after the first only about the partners of the ones the last
+  // sweep raised (the others' partner maxima are those of the last sweep, which they meet): the
+  // same levels as sweeping all of them, in fewer pair visits.
+  int finest_all = INT_MIN;
+  for (int l : level_) finest_all = std::max(finest_all, l);
+  PetscCall(phys_->MaxOverRanks(&finest_all, 1));
+  limited_.clear();
+  for (PetscInt a : active)
+    if (level_[a] < finest_all - delta) limited_.push_back(a);
+  for (int changed = 1; changed;) {
+    const PetscInt m = (PetscInt)limited_.size();
+    partner_.resize(m);
+    PetscCall(phys_->PartnerMax(level_.data(), limited_.data(), m, partner_.data()));
+    raised_.clear();
+    for (PetscInt i = 0; i < m; ++i) {
+      const PetscInt a = limited_[i];
+      if (partner_[i] != INT_MIN && partner_[i] - delta > level_[a]) {
+        level_[a] = partner_[i] - delta;
+        raised_.push_back(a);
+      }
+    }
+    changed = !raised_.empty();
+    PetscCall(phys_->MaxOverRanks(&changed, 1));
+    if (!changed) break;
+    mark_.assign(level_.size(), 0);
+    PetscCall(phys_->PartnerMark(raised_.data(), (PetscInt)raised_.size(), mark_.data()));
+    PetscInt keep = 0;
+    for (PetscInt i = 0; i < m; ++i) {
+      const PetscInt a = limited_[i];
+      if (mark_[a] && level_[a] < finest_all - delta) limited_[keep++] = a;
+    }
+    limited_.resize(keep);
   }
   // The start of the time line: every particle on the finest level in use (-kdk_fine_start).
   // The levels of the initial state know nothing of the forces to come: next to a hot region the
@@ -107,27 +148,41 @@ PetscErrorCode TimeBinKDK::NewSteps(const std::vector<PetscInt> &active) {
   if (now_ == 0 && opts_.fine_start) {
     int finest = 0;
     for (PetscInt a : active) finest = std::max(finest, level_[a]);
+    PetscCall(phys_->MaxOverRanks(&finest, 1));
     for (PetscInt a : active) level_[a] = finest;
   }
   for (PetscInt a : active) begin_[a] = now_;
-  // Wake-up: inactive neighbours too slow for an active particle's new level.
+  // Wake-up: an inactive neighbour too slow for the fastest of its active neighbours, woken once
+  // to the level that one demands.
   if (opts_.wake) {
-    for (PetscInt a : active) {
-      const int demanded = level_[a] - delta;
-      for (const PetscInt *pb = hydro_->list_begin(a); pb != hydro_->list_end(a); ++pb) {
-        const PetscInt b = *pb;
-        if (level_[b] >= demanded || finish_[b] <= now_ || begin_[b] == now_) continue;  // fast enough, or due now
-        const std::int64_t ticks = LevelTicks(demanded, L);
-        const std::int64_t end = std::min(finish_[b], (now_ / ticks + 1) * ticks);
-        // The half kick of b was for its old step: correct it to the shortened one.
-        const double change = 0.5 * dt_tick_ * (double)((end - begin_[b]) - (finish_[b] - begin_[b]));
-        for (int j : kicked_) v_half_[(size_t)b * bs_ + j] += change * acc_[(size_t)b * bs_ + j];
-        finish_[b] = end;
-        level_[b] = demanded;
-        Relist(b);
-        ++stats_.woken;
-      }
+    // Only an inactive particle not due now can be woken, and only by a source more than delta
+    // levels finer than it: a source at most delta above the coarsest such particle wakes no
+    // one, and leaving it out changes no wake-up (the demand that decides is another source's).
+    int coarsest = INT_MAX;
+    for (PetscInt b = 0; b < (PetscInt)level_.size(); ++b)
+      if (begin_[b] != now_ && finish_[b] > now_) coarsest = std::min(coarsest, level_[b]);
+    int neg = -coarsest;
+    PetscCall(phys_->MaxOverRanks(&neg, 1));
+    coarsest = -neg;
+    limited_.clear();
+    for (PetscInt a : active)
+      if ((std::int64_t)level_[a] - delta > (std::int64_t)coarsest) limited_.push_back(a);
+    PetscCall(phys_->SpreadMax(level_.data(), limited_.data(), (PetscInt)limited_.size(), demand_.data(), &touched_));
+    for (PetscInt b : touched_) {
+      const int demanded = demand_[b] - delta;
+      demand_[b] = INT_MIN;
+      if (level_[b] >= demanded || finish_[b] <= now_ || begin_[b] == now_) continue;  // fast enough, or due now
+      const std::int64_t ticks = LevelTicks(demanded, L);
+      const std::int64_t end = std::min(finish_[b], (now_ / ticks + 1) * ticks);
+      // The half kick of b was for its old step: correct it to the shortened one.
+      const double change = 0.5 * dt_tick_ * (double)((end - begin_[b]) - (finish_[b] - begin_[b]));
+      for (int j : kicked_) v_half_[(size_t)b * bs_ + j] += change * acc_[(size_t)b * bs_ + j];
+      finish_[b] = end;
+      level_[b] = demanded;
+      Relist(b);
+      ++stats_.woken;
     }
+    touched_.clear();
   }
   // First half kick of the active particles: v_half = v + a dt/2 (and rho, e likewise).
   for (PetscInt a : active) {
@@ -158,14 +213,15 @@ void TimeBinKDK::Relist(PetscInt a) {
 PetscErrorCode TimeBinKDK::Step(double *t) {
   PetscFunctionBeginUser;
   PetscCheck(!done(), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONGSTATE, "The time-bin run is at its end");
-  const PetscInt n = hydro_->size();
-  const StateLayout &lay = hydro_->layout();
+  const PetscInt n = phys_->size();
+  const StateLayout &lay = phys_->layout();
   // The next tick: the end of the current step of the finest level in use; due then are the
   // members of every level whose grid it is on (their steps all end there), in index order as
   // the limiter and wake-up expect.
   const int L = (int)opts_.max_level;
   int finest = L;
-  while (finest >= 0 && members_[finest].empty()) --finest;
+  while (finest >= 0 && members_[finest].empty()) --finest;  // -1: this rank has no particle
+  PetscCall(phys_->MaxOverRanks(&finest, 1));
   PetscCheck(finest >= 0, PETSC_COMM_SELF, PETSC_ERR_PLIB, "Time bins: no particle is on a level");
   const std::int64_t next = (now_ / LevelTicks(finest, L) + 1) * LevelTicks(finest, L);
   active_.clear();
@@ -215,6 +271,23 @@ PetscErrorCode TimeBinKDK::Step(double *t) {
   PetscCall(PetscArraycpy(py, state_.data(), state_.size()));
   PetscCall(VecRestoreArray(y_, &py));
   *t = time();
+  PetscFunctionReturn(0);
+}
+
+}  // namespace sphark
+
+namespace sphark {
+
+PetscErrorCode SumTimeBinStats(const ActivePhysics &physics, TimeBinStats *s) {
+  PetscFunctionBeginUser;
+  std::vector<std::int64_t> v = {s->particle_updates, s->woken, s->solved, s->pair_entries};
+  v.insert(v.end(), s->per_level.begin(), s->per_level.end());
+  PetscCall(physics.SumOverRanks(v.data(), (int)v.size()));
+  s->particle_updates = v[0];
+  s->woken = v[1];
+  s->solved = v[2];
+  s->pair_entries = v[3];
+  std::copy(v.begin() + 4, v.end(), s->per_level.begin());
   PetscFunctionReturn(0);
 }
 

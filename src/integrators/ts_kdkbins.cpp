@@ -1,7 +1,9 @@
 // integrators/ts_kdkbins.cpp — PETSc TS type "kdkbins": the SWIFT-style KDK leapfrog on time
 // bins (include/sphark/timebins.hpp), one due tick per TS step, the baseline of -ts_type mri.
-// It needs the physics itself: SetMultirateHydro(ts, hydro) (sphark::Problem does it); the TS
-// RHS function is not called. The time line spans [the time at set-up, the TS end time]; a new
+// It needs the physics itself: SetMultirateHydro(ts, hydro) on one rank, SetTimeBinPhysics(ts,
+// physics) on several (sphark::Problem does it); the TS RHS function is not called. On several
+// ranks the time line restarts where the particles migrate: at the end of a TSSolve, where
+// every bin is synchronised (docs/parallel.md). The time line spans [the time at set-up, the TS end time]; a new
 // end time (the next snapshot segment) starts a new time line from the synchronised state.
 // Exact final time MATCHSTEP; no interpolation, no rollback (TSEvent), no IFunction.
 //
@@ -22,11 +24,13 @@ namespace {
 
 constexpr char kSetHydroName[] = "SpharkTSSetMultirateHydro_C";
 constexpr char kGetStatsKdkName[] = "SpharkTSGetTimeBinStats_C";
+constexpr char kSetPhysicsName[] = "SpharkTSSetTimeBinPhysics_C";
 
 struct TSKdk {
   TimeBinKDK kdk;
   TimeBinOptions opts;
   Hydro *hydro = nullptr;
+  ActivePhysics *physics = nullptr;  // more than one rank: the distributed physics (else hydro's)
   Vec wrapped = nullptr;             // the Vec the integrator steps (ts->vec_sol at set-up)
   PetscObjectState last_state = 0;   // its state after the last step
   double t_end = 0;                  // the end of the current time line
@@ -46,16 +50,25 @@ void Accumulate(TimeBinStats *to, const TimeBinStats &s) {
   for (size_t l = 0; l < s.per_level.size(); ++l) to->per_level[l] += s.per_level[l];
 }
 
+// This rank's counters over every time line so far.
 TimeBinStats Total(TSKdk *m) {
   TimeBinStats t = m->total;
   if (m->ready) Accumulate(&t, m->kdk.stats());
   return t;
 }
 
+// The same summed over the ranks. Collective.
+PetscErrorCode GlobalTotal(TSKdk *m, TimeBinStats *t) {
+  PetscFunctionBegin;
+  *t = Total(m);
+  if (m->physics) PetscCall(SumTimeBinStats(*m->physics, t));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode TSStep_Kdk(TS ts) {
   TSKdk *m = Data(ts);
   PetscFunctionBegin;
-  PetscCheck(m->hydro, PetscObjectComm((PetscObject)ts), PETSC_ERR_ORDER,
+  PetscCheck(m->hydro || m->physics, PetscObjectComm((PetscObject)ts), PETSC_ERR_ORDER,
              "-ts_type kdkbins steps sphark's hydrodynamics: call SetMultirateHydro(ts, hydro) first");
   PetscObjectState state;
   PetscCall(PetscObjectStateGet((PetscObject)ts->vec_sol, &state));
@@ -65,13 +78,14 @@ PetscErrorCode TSStep_Kdk(TS ts) {
   PetscCheck(!(moved && !m->kdk.done() && m->kdk.time() != ts->ptime), PetscObjectComm((PetscObject)ts),
              PETSC_ERR_SUP, "-ts_type kdkbins: the time line was left in the middle (no rollback)");
   if (!m->ready || moved) {
-    const HydroOptions &o = m->hydro->options();
+    const HydroOptions &o = m->physics ? m->physics->options() : m->hydro->options();
     PetscCheck(o.conductivity == 0 && o.viscosity == 0 && o.cooling_rate == 0,
                PetscObjectComm((PetscObject)ts), PETSC_ERR_SUP,
                "-ts_type kdkbins integrates the hydrodynamics only: drop -sph_conductivity, "
                "-sph_viscosity and -sph_cooling_rate, or use -ts_type arkode");
     if (m->ready) Accumulate(&m->total, m->kdk.stats());
-    PetscCall(m->kdk.Setup(m->hydro, m->opts, ts->vec_sol, ts->ptime, ts->max_time));
+    if (m->physics) PetscCall(m->kdk.Setup(m->physics, m->opts, ts->vec_sol, ts->ptime, ts->max_time));
+    else PetscCall(m->kdk.Setup(m->hydro, m->opts, ts->vec_sol, ts->ptime, ts->max_time));
     m->wrapped = ts->vec_sol;
     m->t_end = ts->max_time;
     m->ready = true;
@@ -101,6 +115,7 @@ PetscErrorCode TSDestroy_Kdk(TS ts) {
   PetscFunctionBegin;
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetHydroName, nullptr));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kGetStatsKdkName, nullptr));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetPhysicsName, nullptr));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, internal::kGetStatsName, nullptr));
   delete Data(ts);
   ts->data = nullptr;
@@ -132,7 +147,8 @@ PetscErrorCode TSView_Kdk(TS ts, PetscViewer viewer) {
   if (!ascii) PetscFunctionReturn(0);
   PetscCall(PetscViewerASCIIPrintf(viewer, "  KDK leapfrog on time bins: limiter %" PetscInt_FMT " levels, wake-up %s\n",
                                    m->opts.limiter, m->opts.wake ? "on" : "off"));
-  const TimeBinStats s = Total(m);
+  TimeBinStats s;
+  PetscCall(GlobalTotal(m, &s));
   PetscCall(PetscViewerASCIIPrintf(viewer, "  time bins: %lld ticks, %lld particle updates, %lld wake-ups\n",
                                    (long long)s.ticks, (long long)s.particle_updates, (long long)s.woken));
   PetscFunctionReturn(0);
@@ -155,7 +171,14 @@ PetscErrorCode TSSetMultirateHydro_Kdk(TS ts, Hydro *hydro) {
 
 PetscErrorCode TSGetTimeBinStats_Kdk(TS ts, TimeBinStats *stats) {
   PetscFunctionBegin;
-  *stats = Total(Data(ts));
+  PetscCall(GlobalTotal(Data(ts), stats));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TSSetTimeBinPhysics_Kdk(TS ts, ActivePhysics *physics) {
+  PetscFunctionBegin;
+  Data(ts)->physics = physics;
+  Data(ts)->ready = false;
   PetscFunctionReturn(0);
 }
 
@@ -180,6 +203,7 @@ PetscErrorCode TSCreate_Kdk(TS ts) {
     ts->exact_final_time = TS_EXACTFINALTIME_MATCHSTEP;
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetHydroName, TSSetMultirateHydro_Kdk));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kGetStatsKdkName, TSGetTimeBinStats_Kdk));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetPhysicsName, TSSetTimeBinPhysics_Kdk));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kGetStatsName, TSGetIntegratorStats_Kdk));
   PetscFunctionReturn(0);
 }
@@ -192,6 +216,12 @@ PetscErrorCode GetTimeBinStats(TS ts, TimeBinStats *stats, PetscBool *is_kdk) {
   PetscCall(PetscObjectQueryFunction((PetscObject)ts, kGetStatsKdkName, &fn));
   if (is_kdk) *is_kdk = fn ? PETSC_TRUE : PETSC_FALSE;
   if (fn) PetscCall((*fn)(ts, stats));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode SetTimeBinPhysics(TS ts, ActivePhysics *physics) {
+  PetscFunctionBegin;
+  PetscTryMethod(ts, kSetPhysicsName, (TS, ActivePhysics *), (ts, physics));
   PetscFunctionReturn(0);
 }
 

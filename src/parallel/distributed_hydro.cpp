@@ -200,10 +200,11 @@ PetscErrorCode DistributedHydro::BuildPattern(const double *y, const std::vector
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool forces) {
+// The pattern valid at y: rebuilt when the layer may no longer hold every pair (below); *D the
+// largest displacement of any particle since the build (0 after a new build). Collective.
+PetscErrorCode DistributedHydro::EnsurePattern(const double *y, double *D_out) {
   PetscFunctionBeginUser;
   const int d = box_.dim, bs = layout_.bs;
-  last_valid_ = false;
   // The largest displacement since the build (unwrapped positions: an upper bound of the move
   // on the torus) and the smallest slack R_i - h_i of the last h, over all ranks.
   auto displacement = [&]() {
@@ -221,7 +222,7 @@ PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool force
   double in[3] = {0, -INFINITY, built_ ? 0.0 : 1.0}, red[3];
   if (built_) {
     in[0] = displacement();
-    for (PetscInt i = 0; i < n_own_; ++i) in[1] = std::max(in[1], -(radius0_[i] - h_own_[i]));
+    for (PetscInt i = 0; i < n_own_; ++i) in[1] = std::max(in[1], -(radius0_[i] - reach_ * h_own_[i]));
   }
   PetscCallMPI(MPI_Allreduce(in, red, 3, MPI_DOUBLE, MPI_MAX, comm_));
   double D = red[0];
@@ -236,7 +237,7 @@ PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool force
       // pattern's calls (at most h more than the Verlet radius): fewer builds, more ghosts.
       if (built_ && calls_ > 0) move_per_call_ = D / calls_;
       for (PetscInt i = 0; i < n_own_; ++i)
-        radius[i] = factor_ * h_own_[i] + std::min(h_own_[i], 2 * kLayerCalls * move_per_call_);
+        radius[i] = factor_ * reach_ * h_own_[i] + std::min(h_own_[i], 2 * kLayerCalls * move_per_call_);
     } else {
       // No h yet: twice eta (m / <rho>)^(1/d) with the mean density of the box; an evaluation
       // that finds a larger h widens the layer and starts again (below).
@@ -251,6 +252,16 @@ PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool force
     PetscCall(BuildPattern(y, radius));
     D = 0;
   }
+  *D_out = D;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool forces) {
+  PetscFunctionBeginUser;
+  const int d = box_.dim, bs = layout_.bs;
+  last_valid_ = false;
+  double D = 0;
+  PetscCall(EnsurePattern(y, &D));
   ++calls_;
   for (int attempt = 0;; ++attempt) {
     PetscCall(Broadcast(unit_state_, y, y_loc_.data()));
@@ -262,7 +273,7 @@ PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool force
     if (!ierr)
       for (PetscInt i = 0; i < n_own_; ++i) {
         const double h = local_->ghosted_aux().h[owned_local_[i]];
-        if (!(h + 2 * D * (1 + kRel) < radius0_[i] * (1 - kRel))) bad = 1;
+        if (!(reach_ * h + 2 * D * (1 + kRel) < radius0_[i] * (1 - kRel))) bad = 1;
       }
     int flags[2] = {ierr ? 1 : 0, bad}, any[2];
     PetscCallMPI(MPI_Allreduce(flags, any, 2, MPI_INT, MPI_MAX, comm_));
@@ -278,7 +289,7 @@ PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool force
     std::vector<double> radius(n_own_);
     for (PetscInt i = 0; i < n_own_; ++i) {
       const double h = ierr ? 0 : local_->ghosted_aux().h[owned_local_[i]];
-      radius[i] = std::max(any[0] ? 2 * radius0_[i] : 0.0, std::isfinite(h) ? factor_ * (h + 2 * D) : 2 * radius0_[i]);
+      radius[i] = std::max(any[0] ? 2 * radius0_[i] : 0.0, std::isfinite(h) ? factor_ * (reach_ * h + 2 * D) : 2 * radius0_[i]);
     }
     PetscCall(BuildPattern(y, radius));
     D = 0;

@@ -7,7 +7,9 @@
 
 #include <cstring>
 #include <string>
+#include <vector>
 
+#include "parallel/gather.hpp"
 #include "problem/problem_impl.hpp"
 #include "sphark/integrator_choice.hpp"
 
@@ -38,16 +40,26 @@ PetscErrorCode Problem::Impl::ChooseTSType(TS t, double *dt0) {
 
   // What kdkbins (F on an active subset, hydro_active.cpp; ts_kdkbins.cpp) cannot take.
   std::string cannot;
-  if (dist) cannot = "more than one MPI rank (kdkbins runs on one)";
-  else if (implicit.active()) cannot = "implicit physics is on (kdkbins integrates the explicit hydrodynamics only)";
+  if (implicit.active()) cannot = "implicit physics is on (kdkbins integrates the explicit hydrodynamics only)";
   else if (ho.scheme != Scheme::kClassic) cannot = "-sph_scheme iad (kdkbins needs F on an active subset: classic only)";
   StepSpread s;
-  if (!dist) s = StableStepSpread(hydro.last().h.data(), hydro.last().v_sig.data(), local_count());
+  if (!dist) {
+    s = StableStepSpread(hydro.last().h.data(), hydro.last().v_sig.data(), local_count());
+  } else {  // every particle's h and v_sig in global order (O(N) once): the one-rank figures
+    std::vector<double> hv(2 * (size_t)local_count());
+    for (PetscInt i = 0; i < local_count(); ++i) hv[2 * (size_t)i] = dist->h(i), hv[2 * (size_t)i + 1] = dist->v_sig(i);
+    PetscCall(GatherGlobalOrder(comm, gid, 2, &hv));
+    const size_t n = hv.size() / 2;
+    std::vector<double> h(n), v_sig(n);
+    for (size_t a = 0; a < n; ++a) h[a] = hv[2 * a], v_sig[a] = hv[2 * a + 1];
+    s = StableStepSpread(h.data(), v_sig.data(), (PetscInt)n);
+  }
   const IntegratorChoice choice = ChooseIntegrator(s, threshold, cannot, single);
   if (choice.multirate && cfl != ho.cfl) {
     *dt0 *= cfl / ho.cfl;
     ho.cfl = cfl;
     hydro.SetCfl(cfl);
+    if (dist) dist->SetCfl(cfl);
   }
   PetscCall(PetscOptionsSetValue(nullptr, "-ts_type", choice.type.c_str()));
   char line[512];

@@ -38,6 +38,7 @@ PetscErrorCode Problem::Impl::Distribute() {
   if (!ev_migrate) PetscCall(PetscLogEventRegister("SPHMigrate", PETSC_OBJECT_CLASSID, &ev_migrate));
   dist = std::make_unique<DistributedHydro>();
   PetscCall(dist->Setup(comm, &hydro, ho, box, layout, init.parts.mass, gid));
+  dist_active = std::make_unique<DistributedActivePhysics>(dist.get());
   if (implicit.active()) {
     dimplicit = std::make_unique<DistributedImplicit>();
     PetscCall(dimplicit->Setup(comm, dist.get(), ho, layout));

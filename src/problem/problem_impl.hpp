@@ -33,6 +33,7 @@ struct Problem::Impl {
   // indices (their place in the one-rank order) and the distributed right-hand side.
   std::vector<std::int64_t> gid;
   std::unique_ptr<DistributedHydro> dist;
+  std::unique_ptr<DistributedActivePhysics> dist_active;  // -ts_type kdkbins on the ranks
   PetscInt migrations = 0;    // Problem::Migrate calls that moved particles
   double last_imbalance = 1;  // max / mean cost at the last Migrate
   PetscLogEvent ev_migrate = 0;

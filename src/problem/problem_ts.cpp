@@ -11,6 +11,7 @@
 #include "problem/problem_impl.hpp"
 #include "sphark/integrators.hpp"
 #include "sphark/multirate.hpp"
+#include "sphark/timebins.hpp"
 
 namespace sphark {
 namespace {
@@ -402,13 +403,19 @@ PetscErrorCode Impl::CompleteForType(TS t) {
   PetscCall(CheckTSTypeSupported(t));
   if (dist) {  // what does not run on more than one rank yet, refused by name
     PetscBool multirate;
-    PetscCall(PetscObjectTypeCompareAny((PetscObject)t, &multirate, "mri", "kdkbins", ""));
+    PetscCall(PetscObjectTypeCompareAny((PetscObject)t, &multirate, "mri", ""));
     PetscCheck(!multirate, comm, PETSC_ERR_SUP,
                "-ts_type %s (F on an active subset) runs on one MPI rank only for now: use a "
                "single-rate type (arkode, cvode, rk, ...) or one rank",
                type);
   }
   PetscCall(SetMultirateHydro(t, &hydro));  // -ts_type mri steps the physics itself
+  if (dist) {  // kdkbins on the ranks: its physics, and ghosts within the wake-up's reach
+    PetscBool kdk;
+    PetscCall(PetscObjectTypeCompare((PetscObject)t, "kdkbins", &kdk));
+    dist->SetReach(kdk ? kWakeReach : 1.0);
+    PetscCall(SetTimeBinPhysics(t, dist_active.get()));
+  }
   PetscCall(DefaultToLeapfrog(t));
   {  // PETSc 3.18's basicsymplectic hands its increment, not the state, to the domain check
     PetscBool leapfrog;
