@@ -316,6 +316,49 @@ TEST_P(NeighbourCase, ForEachWithinMatchesBruteForce) {
   }
 }
 
+// The search over the nodes a keep accepts: with the node minima of random per-point values and
+// a keep that refuses the nodes whose minimum is at or above a threshold, exactly the points of
+// the full search whose value is below it (a wanted point is never in a refused node); and some
+// nodes are refused, or the test proves nothing.
+TEST_P(NeighbourCase, ForEachWithinIfSkipsOnlyNodesWithoutWantedPoints) {
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> u(-0.3, 1.3), ur(0.5, 2.0);
+  std::uniform_int_distribution<int> level(0, 40);
+  std::vector<int> value(kN);
+  for (int &v : value) v = level(rng);
+  std::vector<int> node_min;
+  tree_.NodeMinimum(value.data(), &node_min);
+  ASSERT_EQ((PetscInt)node_min.size(), tree_.nodes());
+  EXPECT_EQ(node_min[0], *std::min_element(value.begin(), value.end()));
+  const std::vector<double> w = Wrapped(x_, box_);
+  const double r0 = RadiusFor(box_, kN, 30.0);
+  std::int64_t refused = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    double q[3], qw[3];
+    for (int a = 0; a < box_.dim; ++a) {
+      q[a] = box_.lo[a] + u(rng) * box_.len[a];
+      qw[a] = box_.wrap(a, q[a]);
+    }
+    const double radius = r0 * ur(rng);
+    const int below = 1 + trial % 8;
+    std::vector<Pair> got, want;
+    tree_.ForEachWithinIf(
+        q, radius,
+        [&](PetscInt node) {
+          refused += node_min[node] >= below;
+          return node_min[node] < below;
+        },
+        [&](PetscInt j, double r2) {
+          if (value[j] < below) got.emplace_back(r2, j);
+        });
+    for (const Pair &p : BruteWithin(w, box_, qw, radius))
+      if (value[p.second] < below) want.push_back(p);
+    std::sort(got.begin(), got.end());
+    ASSERT_EQ(got, want) << "trial " << trial;
+  }
+  EXPECT_GT(refused, 0);
+}
+
 // One and two threads give identical results (and the tree built with either is equivalent).
 TEST_P(NeighbourCase, ThreadCountDoesNotChangeResults) {
   const int saved = omp_get_max_threads();

@@ -6,7 +6,10 @@
 //    neighbours, independent of N.
 #include <gtest/gtest.h>
 
+#include <omp.h>
+
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -403,5 +406,64 @@ TEST(RhsActive, WakeReachFromTheListsEqualsTheFullSearch) {
     else
       EXPECT_GT(fallbacks, n / 2) << "most lists should not cover the reach";
     std::printf("skin %.1f: wake reach of %d particles, %lld by the tree query\n", skin, (int)n, (long long)fallbacks);
+  }
+}
+
+// The wake-up's spread (SpreadMaxOver), threaded and with the floors' tree pruning, against a
+// search over all pairs: out[b] is the largest value of the sources a with
+// r_ab < max(1.3 h_a, h_b) and value > floor[b], touched ascending and complete; on one and two
+// threads, at skins 0.3 (tree queries) and 0.6 (lists).
+TEST(RhsActive, WakeSpreadEqualsTheFullSearch) {
+  for (double skin : {0.3, 0.6}) {
+    Lattice p(10, 29);
+    const PetscInt n = (PetscInt)p.mass.size(), bs = p.layout.bs;
+    HydroOptions o = Physics();
+    o.neighbour_skin = skin;
+    Hydro hydro;
+    ASSERT_EQ(hydro.Setup(o, p.box, p.mass, p.layout), 0);
+    std::vector<double> f(p.y.size());
+    ASSERT_EQ(hydro.Rhs(p.y.data(), f.data()), 0);
+    std::vector<double> moved = p.y;
+    for (PetscInt a = 0; a < n; ++a)
+      for (int k = 0; k < 3; ++k) moved[a * bs + p.layout.r + k] += 0.1 * (1.0 / 16) * moved[a * bs + p.layout.v + k] / 0.05;
+    ASSERT_EQ(hydro.Rhs(moved.data(), f.data()), 0);
+    // Floors that grow along x (as levels do away from a blast), so that whole tree nodes hold
+    // no particle a source can wake, with a quarter that cannot be woken at all.
+    const double *x = hydro.wrapped_positions().data();
+    auto band = [&](PetscInt a) { return (int)(12 * (x[3 * (size_t)a] - p.box.lo[0]) / p.box.len[0]); };
+    std::mt19937_64 rng(5);
+    std::vector<int> floor(n);
+    for (PetscInt b = 0; b < n; ++b) floor[b] = rng() % 4 == 0 ? INT_MAX : band(b) + (int)(rng() % 2);
+    std::vector<PetscInt> sources;
+    std::vector<int> value;
+    for (PetscInt a = 0; a < n; a += 2) {  // 500 sources: the threaded path
+      sources.push_back(a);
+      value.push_back(band(a) + (int)(rng() % 3));
+    }
+    const std::vector<double> &h = hydro.last().h;
+    std::vector<int> want(n, INT_MIN);
+    for (size_t i = 0; i < sources.size(); ++i) {
+      const PetscInt a = sources[i];
+      for (PetscInt b = 0; b < n; ++b) {
+        const double r = std::max(kWakeReach * h[a], h[b]);
+        if (b != a && value[i] > floor[b] && hydro.box().distance2(&x[3 * (size_t)a], &x[3 * (size_t)b]) < r * r)
+          want[b] = std::max(want[b], value[i]);
+      }
+    }
+    std::vector<PetscInt> want_touched;
+    for (PetscInt b = 0; b < n; ++b)
+      if (want[b] != INT_MIN) want_touched.push_back(b);
+    ASSERT_GT(want_touched.size(), 50u);
+    ASSERT_LT(want_touched.size(), (size_t)n);
+    const int saved = omp_get_max_threads();
+    for (int threads : {1, 2}) {
+      omp_set_num_threads(threads);
+      std::vector<int> out(n, INT_MIN);
+      std::vector<PetscInt> touched;
+      SpreadMaxOver(hydro, sources.data(), value.data(), (PetscInt)sources.size(), floor.data(), out.data(), &touched);
+      EXPECT_EQ(out, want) << "skin " << skin << ", " << threads << " threads";
+      EXPECT_EQ(touched, want_touched) << "skin " << skin << ", " << threads << " threads";
+    }
+    omp_set_num_threads(saved);
   }
 }

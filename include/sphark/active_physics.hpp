@@ -57,11 +57,13 @@ class ActivePhysics {
   virtual PetscErrorCode PartnerMark(const PetscInt *sources, PetscInt k, char *mark) = 0;
   // out[b] = max(out[b], value[a]) for every owned b and every source a (active in the last
   // RhsActive, on any rank; sources[0..k) are this rank's, owned indices) with
-  // r_ab < max(kWakeReach h_a, h_b) (ForEachWakeable below), b != a.
-  // value and out: one per owned particle; out is INT_MIN on entry except where set before.
-  // touched gets every owned b whose out was INT_MIN and is not now, once each. Collective.
-  virtual PetscErrorCode SpreadMax(const int *value, const PetscInt *sources, PetscInt k, int *out,
-                                   std::vector<PetscInt> *touched) = 0;
+  // r_ab < max(kWakeReach h_a, h_b) (ForEachWakeable below), b != a, and value[a] > floor[b]
+  // (the only sources that can matter to b: a floor of INT_MAX leaves b out, at no distance).
+  // value, floor and out: one per owned particle; out is INT_MIN on entry except where set
+  // before. touched gets every owned b whose out was INT_MIN and is not now, once each,
+  // ascending. Collective.
+  virtual PetscErrorCode SpreadMax(const int *value, const int *floor, const PetscInt *sources, PetscInt k,
+                                   int *out, std::vector<PetscInt> *touched) = 0;
   // Sums and maxima over the ranks (identity on one rank). Collective.
   virtual PetscErrorCode SumOverRanks(std::int64_t *v, int n) const;
   virtual PetscErrorCode MaxOverRanks(int *v, int n) const;
@@ -84,11 +86,12 @@ class HydroActivePhysics : public ActivePhysics {
   double v_sig(PetscInt a) const override { return hydro_->last().v_sig[a]; }
   PetscErrorCode PartnerMax(const int *value, const PetscInt *targets, PetscInt k, int *out) override;
   PetscErrorCode PartnerMark(const PetscInt *sources, PetscInt k, char *mark) override;
-  PetscErrorCode SpreadMax(const int *value, const PetscInt *sources, PetscInt k, int *out,
+  PetscErrorCode SpreadMax(const int *value, const int *floor, const PetscInt *sources, PetscInt k, int *out,
                            std::vector<PetscInt> *touched) override;
 
  private:
   Hydro *hydro_;
+  std::vector<int> source_value_;
 };
 
 // The pair relation of the reductions, over a Hydro's lists (its wrapped positions and h of the
@@ -132,8 +135,11 @@ inline int PartnerMaxOf(const Hydro &hydro, PetscInt a, const int *value) {
 // lists were built. Elsewhere a tree query for the first part and the list for the second (b is
 // among a's list members, whose h are fresh). fallbacks, if given, counts the tree queries.
 inline constexpr double kWakeReach = 1.3;
-template <class Fn>
-inline void ForEachWakeable(const Hydro &hydro, PetscInt a, Fn &&fn, std::int64_t *fallbacks = nullptr) {
+// The same for the b that wanted(b) accepts (tested before any distance), with the tree query
+// skipping the nodes keep(node) refuses (it may refuse only nodes that hold no wanted b).
+template <class Wanted, class Keep, class Fn>
+inline void ForEachWakeableIf(const Hydro &hydro, PetscInt a, Wanted &&wanted, Keep &&keep, Fn &&fn,
+                              std::int64_t *fallbacks = nullptr) {
   const double *x = hydro.wrapped_positions().data();
   const std::vector<double> &h = hydro.last().h;
   const Box &box = hydro.box();
@@ -142,20 +148,34 @@ inline void ForEachWakeable(const Hydro &hydro, PetscInt a, Fn &&fn, std::int64_
   if (reach < hydro.list_coverage(a)) {
     for (const PetscInt *pb = hydro.list_begin(a); pb != hydro.list_end(a); ++pb) {
       const PetscInt b = *pb;
-      if (b == a) continue;
+      if (b == a || !wanted(b)) continue;
       const double d2 = box.distance2(xa, &x[3 * (size_t)b]);
       if (d2 < reach2 || d2 < h[b] * h[b]) fn(b);
     }
     return;
   }
   if (fallbacks) ++*fallbacks;
-  hydro.ForEachWithin(a, reach, fn);
+  hydro.ForEachWithinIf(a, reach, wanted, keep, fn);
   for (const PetscInt *pb = hydro.list_begin(a); pb != hydro.list_end(a); ++pb) {
     const PetscInt b = *pb;
-    if (b == a) continue;
+    if (b == a || !wanted(b)) continue;
     const double d2 = box.distance2(xa, &x[3 * (size_t)b]);
     if (d2 >= reach2 && d2 < h[b] * h[b]) fn(b);
   }
 }
+template <class Fn>
+inline void ForEachWakeable(const Hydro &hydro, PetscInt a, Fn &&fn, std::int64_t *fallbacks = nullptr) {
+  ForEachWakeableIf(
+      hydro, a, [](PetscInt) { return true; }, [](PetscInt) { return true; }, fn, fallbacks);
+}
+
+// The wake-up's spread over one Hydro's particles (the owned and ghost particles of a rank):
+// out[b] = max(out[b], value[i]) for every source a = sources[i] and every b with
+// ForEachWakeable(a) and value[i] > floor[b]. The sources are divided among the threads; out is
+// raised atomically (a maximum: the same whatever the order). touched, if given, gets every b
+// whose out was INT_MIN and is not now, once each, ascending. The tree queries skip the nodes
+// whose floors are all at least value[i] (KdTree::NodeMinimum).
+void SpreadMaxOver(const Hydro &hydro, const PetscInt *sources, const int *value, PetscInt k, const int *floor,
+                   int *out, std::vector<PetscInt> *touched);
 
 }  // namespace sphark

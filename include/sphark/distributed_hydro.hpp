@@ -161,7 +161,7 @@ class DistributedHydro {
   // last RhsActive (values to the ghosts by a broadcast, back to the owners by a reduction).
   PetscErrorCode PartnerMax(const int *value, const PetscInt *targets, PetscInt k, int *out);
   PetscErrorCode PartnerMark(const PetscInt *sources, PetscInt k, char *mark);
-  PetscErrorCode SpreadMax(const int *value, const PetscInt *sources, PetscInt k, int *out,
+  PetscErrorCode SpreadMax(const int *value, const int *floor, const PetscInt *sources, PetscInt k, int *out,
                            std::vector<PetscInt> *touched);
   MPI_Comm comm() const { return comm_; }
   const StateLayout &layout() const { return layout_; }
@@ -254,7 +254,8 @@ class DistributedHydro {
   bool last_valid_ = false;
   // RhsActive's: marks of the local set and of the owned, the local indices of the active and
   // of the owned marked ones, of the marked local set; the integers of the reductions.
-  std::vector<int> mark_loc_, mark_own_, int_loc_, int_own_;
+  std::vector<int> mark_loc_, mark_own_, int_loc_, int_own_, floor_loc_, source_value_;
+  std::vector<PetscInt> source_loc_;
   std::vector<PetscInt> active_loc_, solve_loc_, set_loc_;
 };
 
@@ -279,9 +280,9 @@ class DistributedActivePhysics : public ActivePhysics {
   PetscErrorCode PartnerMark(const PetscInt *sources, PetscInt k, char *mark) override {
     return d_->PartnerMark(sources, k, mark);
   }
-  PetscErrorCode SpreadMax(const int *value, const PetscInt *sources, PetscInt k, int *out,
+  PetscErrorCode SpreadMax(const int *value, const int *floor, const PetscInt *sources, PetscInt k, int *out,
                            std::vector<PetscInt> *touched) override {
-    return d_->SpreadMax(value, sources, k, out, touched);
+    return d_->SpreadMax(value, floor, sources, k, out, touched);
   }
 
  private:

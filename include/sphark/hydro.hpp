@@ -153,6 +153,19 @@ class Hydro {
       if (b != a && box_.distance2(&xw_[3 * (size_t)a], &xw_[3 * (size_t)b]) < r2) fn(b);
     });
   }
+  // The same for the b that wanted(b) accepts, over the nodes of the lists' tree that keep
+  // accepts (a keep may refuse a node only if it holds no wanted particle: the node minima of
+  // ListTreeNodeMinimum over a per-particle value tell which).
+  template <class Wanted, class Keep, class Fn>
+  void ForEachWithinIf(PetscInt a, double radius, Wanted &&wanted, Keep &&keep, Fn &&fn) const {
+    const double r2 = radius * radius;
+    verlet_.ForEachNearIf(a, radius, disp_[a], d_max_, keep, [&](PetscInt b) {
+      if (b != a && wanted(b) && box_.distance2(&xw_[3 * (size_t)a], &xw_[3 * (size_t)b]) < r2) fn(b);
+    });
+  }
+  void ListTreeNodeMinimum(const int *value, std::vector<int> *node_min) const {
+    verlet_.tree().NodeMinimum(value, node_min);
+  }
 
   // --- Distributed evaluation (src/parallel/distributed_hydro.cpp drives it) ---------------
   // The local particles [0, n) are this rank's owned particles and ghost copies of other

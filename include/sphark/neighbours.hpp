@@ -111,6 +111,17 @@ class KdTree {
   // allocation. On a periodic axis radius must be <= len / 2 (not checked: nothing returned).
   template <class Visit>
   void ForEachWithin(const double *q, double radius, Visit &&visit) const;
+  // The same search skipping every node that keep(node) refuses, with its subtree: keep gets a
+  // node number in [0, nodes()), the numbering of NodeMinimum. A refused node is not measured,
+  // so a keep that refuses only nodes without wanted points returns every wanted point at
+  // fewer distances.
+  template <class Keep, class Visit>
+  void ForEachWithinIf(const double *q, double radius, Keep &&keep, Visit &&visit) const;
+  // The number of nodes, and for every node the minimum of value[j] over its points j
+  // (original indices; value has size() entries) into node_min[0 .. nodes()): what a keep of
+  // ForEachWithinIf reads to skip the nodes where no value is below a threshold. Threaded.
+  PetscInt nodes() const { return (PetscInt)nodes_.size(); }
+  void NodeMinimum(const int *value, std::vector<int> *node_min) const;
 
   // For every particle i, all j with r_ij < radius[i] (strictly; i itself included and first),
   // then sorted by (r2, index). Threaded. Errors if a radius is not positive and finite or
@@ -182,9 +193,15 @@ class KdTree {
   // Radius search: leaf(node, d2, bits) for every leaf with points at d2 < r2max (bit i of
   // bits: point begin + i of the node is one).
   template <int D, class Leaf>
-  void WalkWithinT(const double *q, double r2max, Leaf &&leaf) const;
-  template <int D, class Visit>
-  void ForEachWithinT(const double *q, double r2max, Visit &visit) const;
+  void WalkWithinT(const double *q, double r2max, Leaf &&leaf) const {
+    auto all = [](PetscInt) { return true; };
+    WalkWithinIfT<D>(q, r2max, all, leaf);
+  }
+  // The same over the nodes keep(node number) accepts.
+  template <int D, class Keep, class Leaf>
+  void WalkWithinIfT(const double *q, double r2max, Keep &keep, Leaf &&leaf) const;
+  template <int D, class Keep, class Visit>
+  void ForEachWithinT(const double *q, double r2max, Keep &keep, Visit &visit) const;
 
   // Builds the subtree over pts[begin, end) whose node index is `self`; the node indices of a
   // subtree depend only on its size (SubtreeNodes), so subtrees are built as parallel tasks.

@@ -184,16 +184,16 @@ inline uint64_t KdTree::Below(const double *d2, PetscInt count, double limit) {
   return bits;
 }
 
-// --- Radius search --------------------------------------------------------------------------
-// Depth-first over an explicit stack; a node is skipped when its bound is >= r2max. For each
-// leaf reached, leaf(node, d2, bits) gets the squared distances of its points and the mask of
-// those with d2 < r2max.
-template <int D, class Leaf>
-void KdTree::WalkWithinT(const double *q, double r2max, Leaf &&leaf) const {
+// --- Radius search ---------------------------------------------------------------------------
+// Depth-first over an explicit stack; a node is skipped when its bound is >= r2max or keep
+// refuses it. For each leaf reached, leaf(node, d2, bits) gets the squared distances of its
+// points and the mask of those with d2 < r2max.
+template <int D, class Keep, class Leaf>
+void KdTree::WalkWithinIfT(const double *q, double r2max, Keep &keep, Leaf &&leaf) const {
   const Node *nodes = nodes_.data();
   PetscInt stack[kStackSize];
   int top = 0;
-  if (NodeDistance2T<D>(nodes[0], q) < r2max) stack[top++] = 0;
+  if (NodeDistance2T<D>(nodes[0], q) < r2max && keep((PetscInt)0)) stack[top++] = 0;
   while (top > 0) {
     const Node &nd = nodes[stack[--top]];
     if (nd.left < 0) {
@@ -206,16 +206,16 @@ void KdTree::WalkWithinT(const double *q, double r2max, Leaf &&leaf) const {
     double bl, br;
     ChildBounds2T<D>(nd, q, &bl, &br);
     stack[top] = nd.right;
-    top += br < r2max;
+    top += br < r2max && keep(nd.right);
     stack[top] = nd.left;
-    top += bl < r2max;
+    top += bl < r2max && keep(nd.left);
   }
 }
 
-template <int D, class Visit>
-void KdTree::ForEachWithinT(const double *q, double r2max, Visit &visit) const {
+template <int D, class Keep, class Visit>
+void KdTree::ForEachWithinT(const double *q, double r2max, Keep &keep, Visit &visit) const {
   const PetscInt *perm = perm_.data();
-  WalkWithinT<D>(q, r2max, [&](const Node &nd, const double *d2, uint64_t bits) {
+  WalkWithinIfT<D>(q, r2max, keep, [&](const Node &nd, const double *d2, uint64_t bits) {
     for (; bits; bits &= bits - 1) {
       const int i = std::countr_zero(bits);
       visit(perm[nd.begin + i], d2[i]);
@@ -228,14 +228,19 @@ void KdTree::ForEachWithinT(const double *q, double r2max, Visit &visit) const {
 // call returns nothing; WithinAll checks it).
 template <class Visit>
 void KdTree::ForEachWithin(const double *q, double radius, Visit &&visit) const {
+  ForEachWithinIf(q, radius, [](PetscInt) { return true; }, visit);
+}
+
+template <class Keep, class Visit>
+void KdTree::ForEachWithinIf(const double *q, double radius, Keep &&keep, Visit &&visit) const {
   if (n_ < 1 || !(radius > 0)) return;
   double qw[3] = {0, 0, 0};
   for (int k = 0; k < dim_; ++k) qw[k] = box_.wrap(k, q[k]);
   const double r2max = radius * radius;
   switch (dim_) {
-    case 1: ForEachWithinT<1>(qw, r2max, visit); break;
-    case 2: ForEachWithinT<2>(qw, r2max, visit); break;
-    default: ForEachWithinT<3>(qw, r2max, visit); break;
+    case 1: ForEachWithinT<1>(qw, r2max, keep, visit); break;
+    case 2: ForEachWithinT<2>(qw, r2max, keep, visit); break;
+    default: ForEachWithinT<3>(qw, r2max, keep, visit); break;
   }
 }
 

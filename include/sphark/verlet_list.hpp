@@ -67,6 +67,14 @@ class VerletList {
     tree_.ForEachWithin(&x0_[3 * (size_t)a], radius + 2 * d_max * (1 + 1e-9) + margin_ + 1e-9 * radius,
                         [&](PetscInt j, double) { visit(j); });
   }
+  // The same with a's own displacement d_a (every j with r_aj(now) < radius lies within
+  // radius + d_a + d_j of a at the build), over the tree nodes keep(node) accepts (the nodes of
+  // tree().NodeMinimum).
+  template <class Keep, class Visit>
+  void ForEachNearIf(PetscInt a, double radius, double d_a, double d_max, Keep &&keep, Visit &&visit) const {
+    tree_.ForEachWithinIf(&x0_[3 * (size_t)a], radius + (d_a + d_max) * (1 + 1e-9) + margin_ + 1e-9 * radius, keep,
+                          [&](PetscInt j, double) { visit(j); });
+  }
 
  private:
   Box box_;

@@ -3,9 +3,18 @@
 // of F (r_ab < max(h_a, h_b)) so that they do not depend on the lists' skin.
 #include "sphark/active_physics.hpp"
 
+#include <omp.h>
+
+#include <algorithm>
+#include <atomic>
 #include <climits>
 
 namespace sphark {
+
+namespace {
+// Sources (targets) per thread below which the reductions run on one thread.
+constexpr PetscInt kMinParallelSpread = 64;
+}  // namespace
 
 PetscErrorCode ActivePhysics::SumOverRanks(std::int64_t *v, int n) const {
   PetscFunctionBeginUser;
@@ -21,6 +30,7 @@ PetscErrorCode ActivePhysics::MaxOverRanks(int *v, int n) const {
 
 PetscErrorCode HydroActivePhysics::PartnerMax(const int *value, const PetscInt *targets, PetscInt k, int *out) {
   PetscFunctionBeginUser;
+#pragma omp parallel for schedule(dynamic, 64) if (k >= 2 * kMinParallelSpread)
   for (PetscInt i = 0; i < k; ++i) out[i] = PartnerMaxOf(*hydro_, targets[i], value);
   PetscFunctionReturn(0);
 }
@@ -31,17 +41,54 @@ PetscErrorCode HydroActivePhysics::PartnerMark(const PetscInt *sources, PetscInt
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode HydroActivePhysics::SpreadMax(const int *value, const PetscInt *sources, PetscInt k, int *out,
-                                             std::vector<PetscInt> *touched) {
+PetscErrorCode HydroActivePhysics::SpreadMax(const int *value, const int *floor, const PetscInt *sources, PetscInt k,
+                                             int *out, std::vector<PetscInt> *touched) {
   PetscFunctionBeginUser;
-  for (PetscInt i = 0; i < k; ++i) {
-    const PetscInt a = sources[i];
-    ForEachWakeable(*hydro_, a, [&](PetscInt b) {
-      if (out[b] == INT_MIN && value[a] != INT_MIN) touched->push_back(b);
-      out[b] = std::max(out[b], value[a]);
-    });
-  }
+  source_value_.resize(k);
+  for (PetscInt i = 0; i < k; ++i) source_value_[i] = value[sources[i]];
+  SpreadMaxOver(*hydro_, sources, source_value_.data(), k, floor, out, touched);
   PetscFunctionReturn(0);
+}
+
+namespace {
+
+// *p = max(*p, v) atomically; true if this call raised it from INT_MIN.
+inline bool RaiseTo(int *p, int v) {
+  std::atomic_ref<int> ref(*p);
+  int cur = ref.load(std::memory_order_relaxed);
+  while (cur < v)
+    if (ref.compare_exchange_weak(cur, v, std::memory_order_relaxed)) return cur == INT_MIN;
+  return false;
+}
+
+}  // namespace
+
+void SpreadMaxOver(const Hydro &hydro, const PetscInt *sources, const int *value, PetscInt k, const int *floor,
+                   int *out, std::vector<PetscInt> *touched) {
+  if (k == 0) return;
+  // A node whose floors are all >= value[i] holds no b that source i can raise.
+  std::vector<int> node_min;
+  hydro.ListTreeNodeMinimum(floor, &node_min);
+  const int *nmin = node_min.data();
+  const int threads = k >= 2 * kMinParallelSpread ? std::max(1, omp_get_max_threads()) : 1;
+  std::vector<std::vector<PetscInt>> found(touched ? threads : 0);
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    std::vector<PetscInt> *mine = touched ? &found[omp_get_thread_num()] : nullptr;
+#pragma omp for schedule(dynamic, 16)
+    for (PetscInt i = 0; i < k; ++i) {
+      const int v = value[i];
+      ForEachWakeableIf(
+          hydro, sources[i], [&](PetscInt b) { return v > floor[b]; }, [&](PetscInt node) { return v > nmin[node]; },
+          [&](PetscInt b) {
+            if (RaiseTo(&out[b], v) && mine) mine->push_back(b);
+          });
+    }
+  }
+  if (!touched) return;
+  const size_t before = touched->size();
+  for (const std::vector<PetscInt> &f : found) touched->insert(touched->end(), f.begin(), f.end());
+  std::sort(touched->begin() + (std::ptrdiff_t)before, touched->end());
 }
 
 }  // namespace sphark

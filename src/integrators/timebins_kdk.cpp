@@ -158,16 +158,22 @@ PetscErrorCode TimeBinKDK::NewSteps(const std::vector<PetscInt> &active) {
     // Only an inactive particle not due now can be woken, and only by a source more than delta
     // levels finer than it: a source at most delta above the coarsest such particle wakes no
     // one, and leaving it out changes no wake-up (the demand that decides is another source's).
+    // floor_[b]: a source wakes b only above it (level_a - delta > level_b), INT_MAX where b
+    // cannot be woken; the spread measures no pair a source cannot matter to.
     int coarsest = INT_MAX;
-    for (PetscInt b = 0; b < (PetscInt)level_.size(); ++b)
-      if (begin_[b] != now_ && finish_[b] > now_) coarsest = std::min(coarsest, level_[b]);
+    floor_.resize(level_.size());
+    for (PetscInt b = 0; b < (PetscInt)level_.size(); ++b) {
+      const bool wakeable = begin_[b] != now_ && finish_[b] > now_;
+      floor_[b] = wakeable ? level_[b] + delta : INT_MAX;
+      if (wakeable) coarsest = std::min(coarsest, level_[b]);
+    }
     int neg = -coarsest;
     PetscCall(phys_->MaxOverRanks(&neg, 1));
     coarsest = -neg;
     limited_.clear();
     for (PetscInt a : active)
       if ((std::int64_t)level_[a] - delta > (std::int64_t)coarsest) limited_.push_back(a);
-    PetscCall(phys_->SpreadMax(level_.data(), limited_.data(), (PetscInt)limited_.size(), demand_.data(), &touched_));
+    PetscCall(phys_->SpreadMax(level_.data(), floor_.data(), limited_.data(), (PetscInt)limited_.size(), demand_.data(), &touched_));
     for (PetscInt b : touched_) {
       const int demanded = demand_[b] - delta;
       demand_[b] = INT_MIN;

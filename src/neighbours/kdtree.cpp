@@ -277,6 +277,27 @@ PetscErrorCode KdTree::Build(const double *x, PetscInt n, int stride, const Box 
   PetscFunctionReturn(0);
 }
 
+// --- Node minima ------------------------------------------------------------------------------
+// A node's children follow it (BuildNode), so one pass from the last node to the root sees
+// every child before its parent: leaves from their points (threaded, one leaf per iteration),
+// then the internal nodes from their children.
+void KdTree::NodeMinimum(const int *value, std::vector<int> *node_min) const {
+  const PetscInt m = (PetscInt)nodes_.size();
+  node_min->resize(m);
+  int *out = node_min->data();
+  const Node *nodes = nodes_.data();
+  const PetscInt *perm = perm_.data();
+#pragma omp parallel for schedule(static) if (n_ >= kBuildParallelMin)
+  for (PetscInt i = 0; i < m; ++i) {
+    if (nodes[i].left >= 0) continue;
+    int v = std::numeric_limits<int>::max();
+    for (PetscInt t = nodes[i].begin; t < nodes[i].end; ++t) v = std::min(v, value[perm[t]]);
+    out[i] = v;
+  }
+  for (PetscInt i = m - 1; i >= 0; --i)
+    if (nodes[i].left >= 0) out[i] = std::min(out[nodes[i].left], out[nodes[i].right]);
+}
+
 // --- k nearest: one query -------------------------------------------------------------------
 // Depth-first, nearer child first, pruning nodes whose bound exceeds the current k-th distance.
 // Strictly exceeds: a node at exactly that bound may hold a tie with a smaller index. The k best

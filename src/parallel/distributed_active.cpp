@@ -182,6 +182,7 @@ PetscErrorCode DistributedHydro::PartnerMax(const int *value, const PetscInt *ta
   int_loc_.assign(n_loc_, INT_MIN);
   PetscCall(PetscSFBcastBegin(sf_, MPI_INT, value, int_loc_.data(), MPI_REPLACE));
   PetscCall(PetscSFBcastEnd(sf_, MPI_INT, value, int_loc_.data(), MPI_REPLACE));
+#pragma omp parallel for schedule(dynamic, 64) if (k >= 128)
   for (PetscInt i = 0; i < k; ++i) out[i] = PartnerMaxOf(*local_, owned_local_[targets[i]], int_loc_.data());
   PetscFunctionReturn(0);
 }
@@ -198,15 +199,21 @@ PetscErrorCode DistributedHydro::PartnerMark(const PetscInt *sources, PetscInt k
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode DistributedHydro::SpreadMax(const int *value, const PetscInt *sources, PetscInt k, int *out,
-                                           std::vector<PetscInt> *touched) {
+PetscErrorCode DistributedHydro::SpreadMax(const int *value, const int *floor, const PetscInt *sources, PetscInt k,
+                                           int *out, std::vector<PetscInt> *touched) {
   PetscFunctionBeginUser;
+  floor_loc_.assign(n_loc_, INT_MAX);  // the ghosts' floors from their owners
+  PetscCall(PetscSFBcastBegin(sf_, MPI_INT, floor, floor_loc_.data(), MPI_REPLACE));
+  PetscCall(PetscSFBcastEnd(sf_, MPI_INT, floor, floor_loc_.data(), MPI_REPLACE));
   int_loc_.assign(n_loc_, INT_MIN);
   int_own_.assign(n_own_, INT_MIN);
+  source_loc_.resize(k);
+  source_value_.resize(k);
   for (PetscInt i = 0; i < k; ++i) {
-    const int v = value[sources[i]];
-    ForEachWakeable(*local_, owned_local_[sources[i]], [&](PetscInt b) { int_loc_[b] = std::max(int_loc_[b], v); });
+    source_loc_[i] = owned_local_[sources[i]];
+    source_value_[i] = value[sources[i]];
   }
+  if (n_loc_ > 0) SpreadMaxOver(*local_, source_loc_.data(), source_value_.data(), k, floor_loc_.data(), int_loc_.data(), nullptr);
   PetscCall(PetscSFReduceBegin(sf_, MPI_INT, int_loc_.data(), int_own_.data(), MPI_MAX));
   PetscCall(PetscSFReduceEnd(sf_, MPI_INT, int_loc_.data(), int_own_.data(), MPI_MAX));
   for (PetscInt i = 0; i < n_own_; ++i)
