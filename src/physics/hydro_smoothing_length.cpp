@@ -27,6 +27,7 @@
 #include "physics/hydro_work.hpp"
 #include "physics/lane_sums.hpp"
 #include "sphark/hydro.hpp"
+#include "util/cbrt_inline.hpp"
 
 namespace sphark {
 
@@ -151,7 +152,7 @@ SPHARK_CLONES PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread
     const double expected = UnitBallVolume(D) * eta_d_ / (1 << D);
     if ((double)inside > 2 * expected) {
       const double ratio = (1 << D) * expected / (double)inside;  // (h / probe)^d
-      h = probe * (D == 1 ? ratio : D == 2 ? std::sqrt(ratio) : std::cbrt(ratio));
+      h = probe * (D == 1 ? ratio : D == 2 ? std::sqrt(ratio) : CbrtInline(ratio));
     }
   }
   // The working set: candidates within work_radius (<= cover), with their distances and
@@ -241,7 +242,7 @@ SPHARK_CLONES PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread
     // fewer steps than Newton on g(h), whose m_a eta^d / h^d term is strongly curved.
     const double dgdx = rho + h / D * drho;
     const double ratio = 1 - g / dgdx;  // x_new / x
-    double hn = D == 1 ? h * ratio : D == 2 ? h * std::sqrt(ratio) : h * std::cbrt(ratio);
+    double hn = D == 1 ? h * ratio : D == 2 ? h * std::sqrt(ratio) : h * CbrtInline(ratio);
     const bool newton = dgdx > 0 && ratio > 0;
     // A Newton step small enough: converged (tested before the bracket: a step that rounds to
     // nothing would otherwise fail the "inside the bracket" test and become a bisection).
