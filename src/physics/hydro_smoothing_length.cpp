@@ -28,6 +28,7 @@
 #include "physics/lane_sums.hpp"
 #include "sphark/hydro.hpp"
 #include "util/cbrt_inline.hpp"
+#include "util/kth_smallest.hpp"
 
 namespace sphark {
 
@@ -125,9 +126,7 @@ SPHARK_CLONES PetscErrorCode Hydro::SolveSmoothingLengthT(PetscInt a, int thread
       const size_t nc = widened ? w.cand.size() : len;
       if (nc >= k) {
         const double *from = widened ? w.cand_r.data() : list_r;
-        w.scratch.assign(from, from + nc);
-        std::nth_element(w.scratch.begin(), w.scratch.begin() + (k - 1), w.scratch.end());
-        h = w.scratch[k - 1];
+        h = KthSmallest(from, nc, k, w.scratch);
         if (h < cover || (PetscInt)nc == n_) break;
       }
       PetscCheck(pass < 60, PETSC_COMM_SELF, PETSC_ERR_PLIB, "No k-NN guess for particle %" PetscInt_FMT, a);
