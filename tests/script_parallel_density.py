@@ -8,6 +8,7 @@ periodic box) gives one message and a non-zero exit on every rank, without a han
 
 Runs `sphark density` under mpiexec (MPIEXEC, --oversubscribe)."""
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -81,6 +82,17 @@ with tempfile.TemporaryDirectory() as tmp:
             diff = [k for k in ref if k not in got or not np.array_equal(ref[k], got[k])]
             check(not diff and set(got) == set(ref), f"{name} on {p} ranks: every dataset bit for bit as on 1 rank",
                   f"differ: {diff}")
+
+    # The ghosts are the union of the owned particles' balls (BuildGatherPattern), not every
+    # particle near a box that holds one wide ball: on a Plummer sphere of 20 000 particles the
+    # 4 ranks import 12 026 in all (60%); the boxes' pattern imported 59 787 (each rank about
+    # the whole set).
+    rc, log = density(4, "-ic", "plummer", "-ic_n", 20000, "-o", f("plummer20k.hdf5"))
+    m = re.search(r"ghosts (\d+) in all", log)
+    check(rc == 0 and m is not None, "Plummer 20 000 on 4 ranks runs and reports its ghosts", log[-500:])
+    if m:
+        check(int(m.group(1)) < 20000, "Plummer 20 000 on 4 ranks imports fewer ghosts than particles",
+              m.group(0))
 
     # An input file whose rows are not in ID order: the output is in ID order, the same on 1
     # and 3 ranks, and its densities are those of the same particles in ID order.

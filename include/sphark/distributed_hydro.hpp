@@ -122,6 +122,15 @@ struct GhostPattern {
 PetscErrorCode BuildGhostPattern(MPI_Comm comm, const Box &box, const double *xw,
                                  const std::vector<double> &radius, const std::vector<std::int64_t> &gid,
                                  GhostPattern *p);
+// The same for a sum that only gathers (each owned a needs every particle within R_a, and no
+// one needs a for its radius: the k-NN search of `sphark density`), exactly: every rank sends
+// the others whose bounding box its particle's ball reaches the query (x_a, R_a), and each
+// answers with its particles within R_a (a tree query), so a rank imports the union of its
+// balls and no more. One MPI_Allgather of the boxes (7 doubles per rank), two MPI_Alltoall and
+// MPI_Alltoallv (the queries, the exports), a PetscSFSetUp. Collective.
+PetscErrorCode BuildGatherPattern(MPI_Comm comm, const Box &box, const double *xw,
+                                  const std::vector<double> &radius, const std::vector<std::int64_t> &gid,
+                                  GhostPattern *p);
 
 class DistributedHydro {
  public:

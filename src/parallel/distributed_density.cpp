@@ -57,7 +57,7 @@ PetscErrorCode DistributedKnnDensity(MPI_Comm comm, const ParticleSet &all, Pets
     for (PetscInt i = 0; i < n_own; ++i) radius[i] = std::sqrt(r2[(size_t)i * k + k - 1]);
   }
   GhostPattern p;
-  PetscCall(BuildGhostPattern(comm, box, xw_own.data(), radius, out->gid, &p));
+  PetscCall(BuildGatherPattern(comm, box, xw_own.data(), radius, out->gid, &p));
   const PetscInt n_loc = (PetscInt)p.gid.size();
   out->ghosts = n_loc - n_own;
   // The local set's positions and masses from their owners.

@@ -10,6 +10,7 @@
 #include <numeric>
 
 #include "sphark/distributed_hydro.hpp"
+#include "sphark/neighbours.hpp"
 
 namespace sphark {
 namespace {
@@ -76,6 +77,52 @@ bool Reaches(const Box &box, const double *x, double r, const double *nodes, int
   return Reaches(box, x, r, nodes, 2 * node + 1, depth + 1) || Reaches(box, x, r, nodes, 2 * node + 2, depth + 1);
 }
 
+// The exports out[r] ((owner offset, global index) pairs for rank r) sent, and the local set
+// (the owned particles and what the others sent, sorted by global index) made a PetscSF.
+PetscErrorCode FinishPattern(MPI_Comm comm, PetscMPIInt rank, PetscMPIInt size, const std::vector<std::int64_t> &gid,
+                             const std::vector<std::vector<std::int64_t>> &out, GhostPattern *p) {
+  PetscFunctionBeginUser;
+  const PetscInt n_own = (PetscInt)gid.size();
+  std::vector<int> scount(size), rcount(size), sdispl(size + 1, 0), rdispl(size + 1, 0);
+  for (int r = 0; r < size; ++r) scount[r] = (int)out[r].size();
+  PetscCallMPI(MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm));
+  for (int r = 0; r < size; ++r) {
+    sdispl[r + 1] = sdispl[r] + scount[r];
+    rdispl[r + 1] = rdispl[r] + rcount[r];
+  }
+  std::vector<std::int64_t> sbuf(sdispl[size]), rbuf(rdispl[size]);
+  for (int r = 0; r < size; ++r) std::copy(out[r].begin(), out[r].end(), sbuf.begin() + sdispl[r]);
+  PetscCallMPI(MPI_Alltoallv(sbuf.data(), scount.data(), sdispl.data(), MPI_INT64_T, rbuf.data(),
+                             rcount.data(), rdispl.data(), MPI_INT64_T, comm));
+  // The local set: (global index, owner, offset), sorted by global index.
+  struct Entry {
+    std::int64_t gid;
+    int rank;
+    PetscInt index;
+  };
+  std::vector<Entry> entries;
+  entries.reserve(n_own + rbuf.size() / 2);
+  for (PetscInt i = 0; i < n_own; ++i) entries.push_back({gid[i], rank, i});
+  for (int r = 0; r < size; ++r)
+    for (int j = rdispl[r]; j < rdispl[r + 1]; j += 2) entries.push_back({rbuf[j + 1], r, (PetscInt)rbuf[j]});
+  std::sort(entries.begin(), entries.end(), [](const Entry &a, const Entry &b) { return a.gid < b.gid; });
+  const PetscInt n_loc = (PetscInt)entries.size();
+  std::vector<PetscSFNode> remote(n_loc);
+  p->gid.resize(n_loc);
+  p->owned_local.assign(n_own, -1);
+  for (PetscInt l = 0; l < n_loc; ++l) {
+    remote[l].rank = entries[l].rank;
+    remote[l].index = entries[l].index;
+    p->gid[l] = entries[l].gid;
+    if (entries[l].rank == rank) p->owned_local[entries[l].index] = l;
+  }
+  PetscCall(PetscSFDestroy(&p->sf));
+  PetscCall(PetscSFCreate(comm, &p->sf));
+  PetscCall(PetscSFSetGraph(p->sf, n_own, n_loc, nullptr, PETSC_COPY_VALUES, remote.data(), PETSC_COPY_VALUES));
+  PetscCall(PetscSFSetUp(p->sf));
+  PetscFunctionReturn(0);
+}
+
 }  // namespace
 
 PetscErrorCode BuildGhostPattern(MPI_Comm comm, const Box &box, const double *xw,
@@ -122,43 +169,86 @@ PetscErrorCode BuildGhostPattern(MPI_Comm comm, const Box &box, const double *xw
         out[r].push_back(gid[i]);
       }
     }
+  PetscCall(FinishPattern(comm, rank, size, gid, out, p));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode BuildGatherPattern(MPI_Comm comm, const Box &box, const double *xw,
+                                  const std::vector<double> &radius, const std::vector<std::int64_t> &gid,
+                                  GhostPattern *p) {
+  PetscFunctionBeginUser;
+  PetscMPIInt rank, size;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  const int d = box.dim;
+  const PetscInt n_own = (PetscInt)gid.size();
+  PetscCheck((PetscInt)radius.size() == n_own, PETSC_COMM_SELF, PETSC_ERR_ARG_SIZ,
+             "BuildGatherPattern: %zu radii for %" PetscInt_FMT " particles", radius.size(), n_own);
+  // Every rank's bounding box of its wrapped positions (lo, hi, count).
+  double mine[7] = {INFINITY, INFINITY, INFINITY, -INFINITY, -INFINITY, -INFINITY, (double)n_own};
+  for (int k = d; k < 3; ++k) mine[k] = mine[3 + k] = 0;
+  for (PetscInt i = 0; i < n_own; ++i)
+    for (int k = 0; k < d; ++k) {
+      mine[k] = std::min(mine[k], xw[3 * (size_t)i + k]);
+      mine[3 + k] = std::max(mine[3 + k], xw[3 * (size_t)i + k]);
+    }
+  std::vector<double> boxes(7 * (size_t)size);
+  PetscCallMPI(MPI_Allgather(mine, 7, MPI_DOUBLE, boxes.data(), 7, MPI_DOUBLE, comm));
+  std::copy(mine, mine + 6, p->bounds);
+  p->bounds[6] = 0;
+  p->bounds[7] = (double)n_own;
+  p->layer_min = INFINITY;
+  for (PetscInt i = 0; i < n_own; ++i) {
+    p->bounds[6] = std::max(p->bounds[6], radius[i]);
+    p->layer_min = std::min(p->layer_min, radius[i]);
+  }
+  // Queries (x, R) of the owned particles whose ball reaches another rank's box.
+  std::vector<std::vector<double>> ask(size);
+  for (PetscInt i = 0; i < n_own; ++i)
+    for (int r = 0; r < size; ++r) {
+      const double *b = &boxes[7 * (size_t)r];
+      if (r == rank || b[6] == 0) continue;
+      const double reach = radius[i] * (1 + kGhostMargin);
+      if (std::isfinite(reach) && !(BoxDistance2(box, &xw[3 * (size_t)i], b, b + 3) < reach * reach)) continue;
+      ask[r].insert(ask[r].end(), {xw[3 * (size_t)i], xw[3 * (size_t)i + 1], xw[3 * (size_t)i + 2], radius[i]});
+    }
   std::vector<int> scount(size), rcount(size), sdispl(size + 1, 0), rdispl(size + 1, 0);
-  for (int r = 0; r < size; ++r) scount[r] = (int)out[r].size();
+  for (int r = 0; r < size; ++r) scount[r] = (int)ask[r].size();
   PetscCallMPI(MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm));
   for (int r = 0; r < size; ++r) {
     sdispl[r + 1] = sdispl[r] + scount[r];
     rdispl[r + 1] = rdispl[r] + rcount[r];
   }
-  std::vector<std::int64_t> sbuf(sdispl[size]), rbuf(rdispl[size]);
-  for (int r = 0; r < size; ++r) std::copy(out[r].begin(), out[r].end(), sbuf.begin() + sdispl[r]);
-  PetscCallMPI(MPI_Alltoallv(sbuf.data(), scount.data(), sdispl.data(), MPI_INT64_T, rbuf.data(),
-                             rcount.data(), rdispl.data(), MPI_INT64_T, comm));
-  // The local set: (global index, owner, offset), sorted by global index.
-  struct Entry {
-    std::int64_t gid;
-    int rank;
-    PetscInt index;
-  };
-  std::vector<Entry> entries;
-  entries.reserve(n_own + rbuf.size() / 2);
-  for (PetscInt i = 0; i < n_own; ++i) entries.push_back({gid[i], rank, i});
-  for (int r = 0; r < size; ++r)
-    for (int j = rdispl[r]; j < rdispl[r + 1]; j += 2) entries.push_back({rbuf[j + 1], r, (PetscInt)rbuf[j]});
-  std::sort(entries.begin(), entries.end(), [](const Entry &a, const Entry &b) { return a.gid < b.gid; });
-  const PetscInt n_loc = (PetscInt)entries.size();
-  std::vector<PetscSFNode> remote(n_loc);
-  p->gid.resize(n_loc);
-  p->owned_local.assign(n_own, -1);
-  for (PetscInt l = 0; l < n_loc; ++l) {
-    remote[l].rank = entries[l].rank;
-    remote[l].index = entries[l].index;
-    p->gid[l] = entries[l].gid;
-    if (entries[l].rank == rank) p->owned_local[entries[l].index] = l;
+  std::vector<double> sbuf(sdispl[size]), rbuf(rdispl[size]);
+  for (int r = 0; r < size; ++r) std::copy(ask[r].begin(), ask[r].end(), sbuf.begin() + sdispl[r]);
+  PetscCallMPI(MPI_Alltoallv(sbuf.data(), scount.data(), sdispl.data(), MPI_DOUBLE, rbuf.data(), rcount.data(),
+                             rdispl.data(), MPI_DOUBLE, comm));
+  // The answers: every owned particle within a query's radius (all of them for a radius the
+  // tree's minimum image cannot answer: infinite, or over half a periodic side), once per rank.
+  KdTree tree;
+  if (n_own > 0) PetscCall(tree.Build(xw, n_own, 3, box));
+  double half = INFINITY;
+  for (int k = 0; k < d; ++k)
+    if (box.periodic[k]) half = std::min(half, 0.5 * box.len[k]);
+  std::vector<std::vector<std::int64_t>> out(size);
+  std::vector<int> sent(n_own, -1);
+  for (int s = 0; s < size; ++s) {
+    auto give = [&](PetscInt i) {
+      if (sent[i] == s) return;
+      sent[i] = s;
+      out[s].push_back(i);
+      out[s].push_back(gid[i]);
+    };
+    for (int j = rdispl[s]; j < rdispl[s + 1] && n_own > 0; j += 4) {
+      const double reach = rbuf[j + 3] * (1 + kGhostMargin);
+      if (!(reach < half)) {
+        for (PetscInt i = 0; i < n_own; ++i) give(i);
+        continue;
+      }
+      tree.ForEachWithin(&rbuf[j], reach, [&](PetscInt i, double) { give(i); });
+    }
   }
-  PetscCall(PetscSFDestroy(&p->sf));
-  PetscCall(PetscSFCreate(comm, &p->sf));
-  PetscCall(PetscSFSetGraph(p->sf, n_own, n_loc, nullptr, PETSC_COPY_VALUES, remote.data(), PETSC_COPY_VALUES));
-  PetscCall(PetscSFSetUp(p->sf));
+  PetscCall(FinishPattern(comm, rank, size, gid, out, p));
   PetscFunctionReturn(0);
 }
 
