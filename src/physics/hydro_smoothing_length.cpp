@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 #include "kernels/kernel_fixed.hpp"
 #include "physics/hydro_geometry.hpp"
@@ -313,9 +314,9 @@ void Hydro::BindSmoothingLength() {
 
 // Particles sorted along a Morton (Z-order) curve of their wrapped positions, ties by index:
 // a strict total order, so the sorted order does not depend on where the sort starts. It starts
-// from the last order (particles move little between calls): insertion sort, O(N) for a nearly
-// sorted sequence, falling back to std::sort if that takes too many moves; one block per
-// thread, the sorted blocks merged.
+// from the last order (particles move little between calls): a sorted run kept in place, the
+// few elements out of order sorted and merged in; one block per thread, the sorted blocks
+// merged.
 void Hydro::SpaceFillingOrder() {
   const int d = box_.dim;
   const bool par = n_ >= 4096;
@@ -354,17 +355,28 @@ void Hydro::SpaceFillingOrder() {
   // count), and the serial part is the O(N) merges only.
   const int nblocks = par ? std::max(1, omp_get_max_threads()) : 1;
   const PetscInt block = (n_ + nblocks - 1) / nblocks;
+  // A block of the last order is nearly sorted, but a particle that crosses a coarse cell of the
+  // curve jumps far along it. One pass keeps a sorted run in place: an element stays if it
+  // follows the run's last and precedes its successor in the last order (so an element that
+  // jumped ahead is set aside as well as one that jumped back); the others are set aside,
+  // sorted, and merged into the run from the back. O(n) plus the sort of the few set aside.
+  // (An insertion sort gave up on most calls for the moves the jumps cost, then sorted it all.)
   auto sort_block = [&](PetscInt begin, PetscInt end) {
-    const std::int64_t budget = 8 * (std::int64_t)(end - begin) + 1024;
-    std::int64_t moves = 0;
-    for (PetscInt i = begin + 1; i < end && moves <= budget; ++i) {
+    std::vector<PetscInt> aside;
+    PetscInt kept = begin;  // the run is order_[begin, kept)
+    for (PetscInt i = begin; i < end; ++i) {
       const PetscInt v = order_[i];
-      PetscInt j = i;
-      for (; j > begin && before(v, order_[j - 1]); --j) order_[j] = order_[j - 1];
-      order_[j] = v;
-      moves += i - j;
+      if ((kept == begin || before(order_[kept - 1], v)) && (i + 1 == end || before(v, order_[i + 1])))
+        order_[kept++] = v;
+      else
+        aside.push_back(v);
     }
-    if (moves > budget) std::sort(order_.begin() + begin, order_.begin() + end, before);
+    std::sort(aside.begin(), aside.end(), before);
+    PetscInt i = kept - 1, out = end - 1;  // merge from the back: out >= i always
+    for (PetscInt j = (PetscInt)aside.size() - 1; j >= 0; --out) {
+      if (i >= begin && before(aside[j], order_[i])) order_[out] = order_[i--];
+      else order_[out] = aside[j--];
+    }
   };
 #pragma omp parallel for schedule(static, 1) num_threads(nblocks) if (nblocks > 1)
   for (int b = 0; b < nblocks; ++b) sort_block(std::min(n_, b * block), std::min(n_, (b + 1) * block));
