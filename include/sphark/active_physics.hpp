@@ -44,7 +44,11 @@ class ActivePhysics {
   // them) and are left as they are. cost: this rank's counts. Collective.
   virtual PetscErrorCode RhsActive(const double *y, const PetscInt *active, PetscInt k, double *f,
                                    Hydro::ActiveCost *cost) = 0;
-  // h and v_sig of owned particle a at the last RhsActive that had it active.
+  // F on every owned row at y (n owned rows of bs values; -ts_type mri's classification): then
+  // h and v_sig below are this evaluation's for every owned particle, and the neighbour
+  // reductions read its pairs (every owned particle counts as active in it). Collective.
+  virtual PetscErrorCode Rhs(const double *y, double *f) = 0;
+  // h and v_sig of owned particle a at the last RhsActive that had it active (or the last Rhs).
   virtual double h(PetscInt a) const = 0;
   virtual double v_sig(PetscInt a) const = 0;
   // out[i] = max of value[b] over the owned or other ranks' particles b paired with owned
@@ -80,6 +84,7 @@ class HydroActivePhysics : public ActivePhysics {
                            Hydro::ActiveCost *cost) override {
     return hydro_->RhsActive(y, active, k, f, cost, /*others_in_f=*/true);
   }
+  PetscErrorCode Rhs(const double *y, double *f) override { return hydro_->Rhs(y, f); }
   double h(PetscInt a) const override { return hydro_->last().h[a]; }
   double v_sig(PetscInt a) const override { return hydro_->last().v_sig[a]; }
   PetscErrorCode PartnerMax(const int *value, const PetscInt *targets, PetscInt k, int *out) override;

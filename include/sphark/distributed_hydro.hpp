@@ -271,6 +271,7 @@ class DistributedActivePhysics : public ActivePhysics {
                            Hydro::ActiveCost *cost) override {
     return d_->RhsActive(y, active, k, f, cost);
   }
+  PetscErrorCode Rhs(const double *y, double *f) override { return d_->Rhs(y, f); }
   double h(PetscInt a) const override { return d_->h(a); }
   double v_sig(PetscInt a) const override { return d_->v_sig(a); }
   PetscErrorCode PartnerMax(const int *value, const PetscInt *targets, PetscInt k, int *out) override {

@@ -39,6 +39,17 @@
 // pair forces from stages the slower rows never see, so momentum and energy are conserved to the
 // method's truncation error, not to round-off (the bound is measured in the tests).
 //
+// Ranks. The physics is an ActivePhysics (include/sphark/active_physics.hpp): Hydro's on one
+// rank, DistributedActivePhysics on several, each rank stepping the rows it owns. Every
+// decision is a function of the state, not of the rank count: the smallest stable step and the
+// cost estimate's level counts are reduced over the ranks (a min, integer sums), the limiter runs
+// over the pairs of the classification's full F (r_ab < max(h_a, h_b); ActivePhysics::PartnerMax,
+// the same pairs as Hydro::scatter's on one rank), the classes in use, the deepest forced level
+// and the woken count are reduced, and a class's F is called on every rank when the class has
+// rows on any (RhsActive is collective). So the classes, steps and particle updates are those of
+// one rank, and the final state agrees with one rank's to the h solve's rounding
+// (tests/test_parallel.cpp). IMEX-MRI (SetImplicit) runs on one rank only.
+//
 // Error control. In SUNDIALS 6.4.1 MRIStep has no adaptive slow step (it arrived in 7.x): the
 // slow step is set here, from the CFL condition, and the inner integration is at fixed steps; the
 // tolerances are not used for the step choice.
@@ -50,8 +61,10 @@
 
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
+#include "sphark/active_physics.hpp"
 #include "sphark/hydro.hpp"
 
 namespace sphark {
@@ -93,7 +106,9 @@ PetscErrorCode MultirateOptionsFromCommandLine(MultirateOptions *opts);
 PetscErrorCode MultirateOptionsRead(PetscOptionItems *PetscOptionsObject, MultirateOptions *opts);
 PetscErrorCode MultirateOptionsCheck(const MultirateOptions &opts);
 
-// Counters of a multirate run.
+// Counters of a multirate run. MultirateMRI::stats() has this rank's particle counts
+// (particle_updates, full_rhs_rows, fast_particle_steps, class_particles) and everyone's steps,
+// evaluations and wake-ups; SumMultirateStats sums the former over the ranks.
 struct MultirateStats {
   std::int64_t slow_steps = 0;       // accepted slow steps
   std::int64_t redone = 0;           // slow steps taken again after a wake-up
@@ -125,8 +140,11 @@ class MultirateMRI {
   MultirateMRI &operator=(const MultirateMRI &) = delete;
   ~MultirateMRI();
 
-  // hydro: the physics (set up); y: the state (a sequential Vec of hydro's layout), stepped in
-  // place. The settings are fixed here.
+  // physics: the physics (set up); y: the state (the owned rows of its layout, on its
+  // communicator), stepped in place. The settings are fixed here. Collective over the
+  // physics' ranks (every call below too).
+  PetscErrorCode Setup(ActivePhysics *physics, const MultirateOptions &opts, Vec y, double t0);
+  // One rank: the physics of hydro (HydroActivePhysics).
   PetscErrorCode Setup(Hydro *hydro, const MultirateOptions &opts, Vec y, double t0);
   // IMEX-MRI (before Setup; nullptr: explicit): the slowest level becomes an IMEX-MRI-GARK
   // MRIStep (opts.imex_coupling) whose slow implicit function is stages' f_I (every row: the
@@ -144,7 +162,8 @@ class MultirateMRI {
   // step H (> 0). For convergence studies: the splitting must not change as H is refined.
   // fast[a] true: the fast class (class 1, step H / 2^levels).
   void FixClasses(const std::vector<char> &fast, double H);
-  // cls[a] in [0, classes): class c steps at H / R^c (R = -mr_ratio, or 2^levels).
+  // cls[a] in [0, classes): class c steps at H / R^c (R = -mr_ratio, or 2^levels). On several
+  // ranks, one entry per owned particle.
   void FixClasses(const std::vector<int> &cls, double H);
 
   // One slow step (its end no later than t_stop). Returns the time reached in *t.
@@ -194,10 +213,13 @@ class MultirateMRI {
   int DeepestLevel() const;
   PetscErrorCode GroupClasses(const std::vector<int> &cls, int step_levels);
   PetscErrorCode StableSteps(const double *y);
-  PetscErrorCode RhsRows(const double *y, const std::vector<PetscInt> &rows, double *f);
+  PetscErrorCode LimitLevels();
+  PetscErrorCode RhsRows(const double *y, const std::vector<PetscInt> &rows, std::int64_t rows_all, double *f);
   void Free();
 
-  Hydro *hydro_ = nullptr;
+  ActivePhysics *phys_ = nullptr;
+  std::unique_ptr<HydroActivePhysics> own_phys_;  // Setup(Hydro *)
+  MPI_Comm comm_ = MPI_COMM_SELF;  // the physics' (SUNContext_Create keeps a pointer to it)
   MultirateOptions opts_;
   Vec y_ = nullptr, y_start_ = nullptr;
   double t_ = 0, H_ = 0;
@@ -218,6 +240,10 @@ class MultirateMRI {
   int depth_ = 1;                 // classes in use this step
   std::vector<std::vector<PetscInt>> rows_;     // rows of each class in use
   std::vector<std::vector<PetscInt>> rows_ge_;  // rows of the classes in use >= d
+  std::vector<std::int64_t> count_, count_ge_;  // the same counted over all ranks
+  std::vector<PetscInt> limited_, raised_;      // the limiter's: particles asked about, raised
+  std::vector<int> partner_;                    // the fastest level among each one's partners
+  std::vector<char> mark_;                      // the partners of the raised ones
   std::vector<double> h_;         // the step of each class in use
   std::vector<double> dt_;        // stable step per particle at the last classification
   std::vector<double> dt_start_;  // the same at the start of the current step (for a redo)
@@ -235,7 +261,14 @@ class MultirateMRI {
 // of MultirateMRI per TS step. SetMultirateHydro hands it the physics (a no-op for other
 // types); GetMultirateStats gives its counters (*is_mri false for other types).
 PetscErrorCode SetMultirateHydro(TS ts, Hydro *hydro);
+// More than one rank: the distributed physics (DistributedActivePhysics,
+// include/sphark/distributed_hydro.hpp), used instead of the Hydro; a no-op for other types.
+PetscErrorCode SetMultiratePhysics(TS ts, ActivePhysics *physics);
+// The counters summed over the ranks (collective).
 PetscErrorCode GetMultirateStats(TS ts, MultirateStats *stats, PetscBool *is_mri);
+// This rank's particle counts of stats summed over the ranks of physics (the other counters
+// are every rank's already). Collective.
+PetscErrorCode SumMultirateStats(const ActivePhysics &physics, MultirateStats *stats);
 // Fixes the classes (cls[a] in [0, classes)) and the slow step H of the TS type "mri" for its
 // next solves (MultirateMRI::FixClasses; for convergence studies); a no-op for other types.
 PetscErrorCode FixMultirateClasses(TS ts, const std::vector<int> &cls, double H);

@@ -1,7 +1,8 @@
 // Multirate integration by rate class with ARKODE MRIStep, nested through custom inner steppers
 // (include/sphark/multirate.hpp): classes from the stable steps (include/sphark/rate_classes.hpp),
-// each class's right-hand side on its rows (Hydro::RhsActive), the fastest class by an ERK at
-// fixed steps, and the wake-up redo.
+// each class's right-hand side on its rows (ActivePhysics::RhsActive), the fastest class by an
+// ERK at fixed steps, and the wake-up redo; on one rank or on several (every global decision
+// reduced over the ranks).
 #include "sphark/multirate.hpp"
 
 #include <arkode/arkode_erkstep.h>
@@ -10,6 +11,7 @@
 #include <sundials/sundials_context.h>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstring>
 
@@ -19,8 +21,6 @@
 namespace sphark {
 
 namespace {
-
-MPI_Comm self_comm = MPI_COMM_SELF;  // SUNContext_Create keeps a pointer to the communicator
 
 // Relative cost of a fast row: the h solves of its neighbours come with it (measured in
 // tests/test_rate_classes.cpp: a compact active set of 27 visits 6 times the pairs of its rows
@@ -168,20 +168,37 @@ void MultirateMRI::Free() {
 
 PetscErrorCode MultirateMRI::Setup(Hydro *hydro, const MultirateOptions &opts, Vec y, double t0) {
   PetscFunctionBeginUser;
+  auto own = std::make_unique<HydroActivePhysics>(hydro);
+  PetscCall(Setup(own.get(), opts, y, t0));
+  own_phys_ = std::move(own);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode MultirateMRI::Setup(ActivePhysics *physics, const MultirateOptions &opts, Vec y, double t0) {
+  PetscFunctionBeginUser;
   Free();
   PetscCall(MultirateOptionsCheck(opts));
-  hydro_ = hydro;
+  // The classes' F leaves the other rows of f at 0, not at their last update: the time-dependent
+  // switch's rate, which reads the neighbours' accelerations, cannot be formed (as
+  // Hydro::RhsActive without others_in_f).
+  PetscCheck(!physics->layout().HasAlpha(), PETSC_COMM_SELF, PETSC_ERR_SUP,
+             "-sph_av_switch cullen-dehnen works with individual time steps only in -ts_type "
+             "kdkbins (the neighbours' accelerations from their last kick): use kdkbins, a "
+             "single-rate integrator, or -sph_av_switch balsara");
+  own_phys_.reset();
+  phys_ = physics;
+  comm_ = physics->comm();
   opts_ = opts;
   y_ = y;
   t_ = t0;
   PetscInt len;
   PetscCall(VecGetLocalSize(y, &len));
-  PetscCheck(len == hydro->size() * hydro->layout().bs, PETSC_COMM_SELF, PETSC_ERR_ARG_SIZ,
+  PetscCheck(len == physics->size() * physics->layout().bs, PETSC_COMM_SELF, PETSC_ERR_ARG_SIZ,
              "The state has %" PetscInt_FMT " values; the physics expects %" PetscInt_FMT, len,
-             hydro->size() * hydro->layout().bs);
+             physics->size() * physics->layout().bs);
   PetscCall(VecDuplicate(y, &y_start_));
   SUNContext ctx;
-  PetscCheck(SUNContext_Create(&self_comm, &ctx) == 0, PETSC_COMM_SELF, PETSC_ERR_LIB, "SUNContext_Create failed");
+  PetscCheck(SUNContext_Create(&comm_, &ctx) == 0, PETSC_COMM_SELF, PETSC_ERR_LIB, "SUNContext_Create failed");
   sunctx_ = ctx;
   ny_ = N_VMake_Petsc(y, ctx);
   PetscCheck(ny_, PETSC_COMM_SELF, PETSC_ERR_LIB, "N_VMake_Petsc failed");
@@ -247,7 +264,7 @@ PetscErrorCode MultirateMRI::Setup(Hydro *hydro, const MultirateOptions &opts, V
   }
   MRIStepCoupling_Free(c);
   PetscCall(Flag(flag, "MRIStepSetCoupling"));
-  const PetscInt n = hydro->size();
+  const PetscInt n = physics->size();
   fast_.assign(n, 0);
   class_.assign(n, 0);
   dt_.assign(n, 0);
@@ -273,12 +290,14 @@ void MultirateMRI::FixClasses(const std::vector<int> &cls, double H) {
   fixed_H_ = H;
 }
 
-// F on `rows` into those rows of f, every other row 0.
-PetscErrorCode MultirateMRI::RhsRows(const double *y, const std::vector<PetscInt> &rows, double *f) {
+// F on `rows` into those rows of f, every other row 0. rows_all: the rows' count over all ranks
+// (RhsActive is collective: called on every rank when some rank has rows).
+PetscErrorCode MultirateMRI::RhsRows(const double *y, const std::vector<PetscInt> &rows, std::int64_t rows_all,
+                                     double *f) {
   PetscFunctionBeginUser;
-  const size_t len = (size_t)hydro_->size() * hydro_->layout().bs;
+  const size_t len = (size_t)phys_->size() * phys_->layout().bs;
   std::fill(f, f + len, 0.0);
-  if (!rows.empty()) PetscCall(hydro_->RhsActive(y, rows.data(), (PetscInt)rows.size(), f));
+  if (rows_all > 0) PetscCall(phys_->RhsActive(y, rows.data(), (PetscInt)rows.size(), f, nullptr));
   stats_.particle_updates += (std::int64_t)rows.size();
   PetscFunctionReturn(0);
 }
@@ -288,7 +307,7 @@ int MultirateMRI::ClassRhs(int d, double t, N_Vector y, N_Vector f) {
   double *pf;
   Vec vy = N_VGetVector_Petsc(y), vf = N_VGetVector_Petsc(f);
   if (VecGetArrayRead(vy, &py) || VecGetArray(vf, &pf)) return -1;
-  error_ = RhsRows(py, d < depth_ ? rows_[d] : std::vector<PetscInt>(), pf);
+  error_ = d < depth_ ? RhsRows(py, rows_[d], count_[d], pf) : RhsRows(py, {}, 0, pf);
   if (d < depth_) {
     ++stats_.class_evals[d];
     ++(d == 0 ? stats_.slow_evals : stats_.fast_evals);
@@ -320,7 +339,7 @@ int MultirateMRI::InnerFullRhs(int d, double, N_Vector y, N_Vector f) {
   double *pf;
   Vec vy = N_VGetVector_Petsc(y), vf = N_VGetVector_Petsc(f);
   if (VecGetArrayRead(vy, &py) || VecGetArray(vf, &pf)) return -1;
-  error_ = RhsRows(py, d < depth_ ? rows_ge_[d] : std::vector<PetscInt>(), pf);
+  error_ = d < depth_ ? RhsRows(py, rows_ge_[d], count_ge_[d], pf) : RhsRows(py, {}, 0, pf);
   if (d < depth_) stats_.full_rhs_rows += (std::int64_t)rows_ge_[d].size();
   if (VecRestoreArrayRead(vy, &py) || VecRestoreArray(vf, &pf)) return -1;
   return error_ ? -1 : 0;
@@ -360,15 +379,58 @@ int MultirateMRI::EvolveClass(int d, double t0, double tout, N_Vector y) {
   return flag < 0 ? flag : 0;
 }
 
-// dt_a = C h_a / v_sig,a for every particle at y (one full F: every v_sig).
+// dt_a = C h_a / v_sig,a for every particle at y (one full F: every v_sig; the limiter then
+// reads its pairs).
 PetscErrorCode MultirateMRI::StableSteps(const double *y) {
   PetscFunctionBeginUser;
-  std::vector<double> f((size_t)hydro_->size() * hydro_->layout().bs);
-  PetscCall(hydro_->Rhs(y, f.data()));
-  stats_.particle_updates += hydro_->size();
-  const HydroAuxiliaries &aux = hydro_->last();
-  const double cfl = hydro_->options().cfl;
-  for (PetscInt a = 0; a < hydro_->size(); ++a) dt_[a] = cfl * aux.h[a] / aux.v_sig[a];
+  const PetscInt n = phys_->size();
+  std::vector<double> f((size_t)n * phys_->layout().bs);
+  PetscCall(phys_->Rhs(y, f.data()));
+  stats_.particle_updates += n;
+  const double cfl = phys_->options().cfl;
+  for (PetscInt a = 0; a < n; ++a) dt_[a] = cfl * phys_->h(a) / phys_->v_sig(a);
+  PetscFunctionReturn(0);
+}
+
+// Saitoh & Makino (2009), as rate_classes.hpp's LimitLevels over the pairs of the last full F
+// (r_ab < max(h_a, h_b), both directions; ActivePhysics::PartnerMax): levels raised until
+// level_a >= level_b - limiter for every pair. Both give the least levels above the assigned
+// ones that meet every pair's bound, whatever the order of the raises: the same levels on any
+// number of ranks, and on one rank those of LimitLevels over Hydro::scatter's lists (the same
+// pairs). A particle at the finest level less the limiter is never raised (no partner is finer
+// than the finest level), so only the others are asked about; after the first sweep only the
+// partners of the ones just raised (the others' partner maxima are unchanged).
+PetscErrorCode MultirateMRI::LimitLevels() {
+  PetscFunctionBeginUser;
+  const int delta = (int)opts_.limiter;
+  int finest = INT_MIN;
+  for (int l : level_) finest = std::max(finest, l);
+  PetscCall(phys_->MaxOverRanks(&finest, 1));
+  limited_.clear();
+  for (PetscInt a = 0; a < (PetscInt)level_.size(); ++a)
+    if (level_[a] < finest - delta) limited_.push_back(a);
+  for (;;) {
+    const PetscInt m = (PetscInt)limited_.size();
+    partner_.resize(m);
+    PetscCall(phys_->PartnerMax(level_.data(), limited_.data(), m, partner_.data()));
+    raised_.clear();
+    for (PetscInt i = 0; i < m; ++i) {
+      const PetscInt a = limited_[i];
+      if (partner_[i] != INT_MIN && partner_[i] - delta > level_[a]) {
+        level_[a] = partner_[i] - delta;
+        raised_.push_back(a);
+      }
+    }
+    int changed = !raised_.empty();
+    PetscCall(phys_->MaxOverRanks(&changed, 1));
+    if (!changed) break;
+    mark_.assign(level_.size(), 0);
+    PetscCall(phys_->PartnerMark(raised_.data(), (PetscInt)raised_.size(), mark_.data()));
+    // Every partner of a raised one, whether or not the last sweep asked about it.
+    limited_.clear();
+    for (PetscInt a = 0; a < (PetscInt)level_.size(); ++a)
+      if (mark_[a] && level_[a] < finest - delta) limited_.push_back(a);
+  }
   PetscFunctionReturn(0);
 }
 
@@ -393,13 +455,14 @@ int MultirateMRI::DeepestLevel() const {
 
 // The classes in use from the class of every particle (0 .. classes - 1; class c steps at
 // H / min(R^c, 2^step_levels), R the ratio): the empty classes are dropped, the rest numbered
-// from 0.
+// from 0 (a class in use on any rank is in use on all).
 PetscErrorCode MultirateMRI::GroupClasses(const std::vector<int> &cls, int step_levels) {
   PetscFunctionBeginUser;
-  const PetscInt n = hydro_->size();
+  const PetscInt n = phys_->size();
   const int K = (int)opts_.classes;
   int used[kMaxClasses] = {}, map[kMaxClasses];
   for (PetscInt a = 0; a < n; ++a) used[cls[a]] = 1;
+  PetscCall(phys_->MaxOverRanks(used, K));
   used[0] = 1;  // the slowest class sets the outer step even when empty
   depth_ = 0;
   h_.clear();
@@ -416,15 +479,22 @@ PetscErrorCode MultirateMRI::GroupClasses(const std::vector<int> &cls, int step_
     rows_[class_[a]].push_back(a);
     for (int d = 0; d <= class_[a]; ++d) rows_ge_[d].push_back(a);
   }
+  std::vector<std::int64_t> counts(2 * (size_t)depth_);
+  for (int d = 0; d < depth_; ++d) counts[d] = (std::int64_t)rows_[d].size(), counts[depth_ + d] = (std::int64_t)rows_ge_[d].size();
+  PetscCall(phys_->SumOverRanks(counts.data(), 2 * depth_));
+  count_.assign(counts.begin(), counts.begin() + depth_);
+  count_ge_.assign(counts.begin() + depth_, counts.end());
   ratio_ = (int)std::lround(std::log2(H_ / h_.back()));
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode MultirateMRI::Classify(const double *y, double t_stop, int j_cap) {
   PetscFunctionBeginUser;
-  const PetscInt n = hydro_->size();
+  const PetscInt n = phys_->size();
   const int K = (int)opts_.classes, Lmax = DeepestLevel();
   if (fixed_) {
+    PetscCheck((PetscInt)fixed_class_.size() == n, PETSC_COMM_SELF, PETSC_ERR_ARG_SIZ,
+               "FixClasses gave %zu classes for %" PetscInt_FMT " particles", fixed_class_.size(), n);
     // A step that ends within round-off of t_stop lands on it (no sliver of a step after it).
     H_ = fixed_H_ >= (t_stop - t_) * (1 - 1e-10) ? t_stop - t_ : fixed_H_;
     PetscCall(GroupClasses(fixed_class_, 1000));
@@ -433,26 +503,48 @@ PetscErrorCode MultirateMRI::Classify(const double *y, double t_stop, int j_cap)
   if (!dt_fresh_) PetscCall(StableSteps(y));
   dt_fresh_ = false;
   dt_start_ = dt_;
-  const double dt_min = *std::min_element(dt_.begin(), dt_.end());
-  PetscCheck(dt_min > 0 && std::isfinite(dt_min), PETSC_COMM_SELF, PETSC_ERR_FP,
-             "The stable step is %g: the integration has gone unstable", dt_min);
+  // The smallest stable step over the ranks (a rank without particles: none).
+  const double dt_own = n ? *std::min_element(dt_.begin(), dt_.end()) : INFINITY;
+  int bad = n && !(dt_own > 0 && std::isfinite(dt_own));
+  PetscCall(phys_->MaxOverRanks(&bad, 1));
+  PetscCheck(!bad || n == 0 || (dt_own > 0 && std::isfinite(dt_own)), PETSC_COMM_SELF, PETSC_ERR_FP,
+             "The stable step is %g: the integration has gone unstable", dt_own);
+  PetscCheck(!bad, PETSC_COMM_SELF, PETSC_ERR_FP,
+             "The stable step is not positive on another MPI rank: the integration has gone unstable");
+  double dt_min = dt_own;
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &dt_min, 1, MPI_DOUBLE, MPI_MIN, comm_));
   // The ratio 2^j (2^j <= R^(classes - 1)) of least estimated cost per unit time: the slow
   // step H_j = 2^j dt_min; a particle of level L (dt0 = H_j) is in the class c of the least
   // R^c >= 2^L and evaluated min(R^c, 2^j) times per slow step, a row not in the slowest class
   // weighted kFastWeight (its neighbours' h solves); the classification costs one full F.
+  // The counts are over all ranks (integer sums): the same choice on any number of ranks.
   std::vector<double> sorted = dt_;
   std::sort(sorted.begin(), sorted.end());
-  double best = INFINITY;
-  int j_best = 0;
-  for (int j = 0; j <= std::min(Lmax, j_cap); ++j) {
+  const int J = std::min(Lmax, j_cap);
+  auto slow_step = [&](int j) {
     double H = std::ldexp(dt_min, j);
     if (opts_.dt_max > 0) H = std::min(H, opts_.dt_max);
-    H = std::min(H, t_stop - t_);
+    return std::min(H, t_stop - t_);
+  };
+  // below[j (J + 1) + L]: particles with dt < H_j / 2^L (L < j); the last entry: all particles.
+  std::vector<std::int64_t> below_all((size_t)(J + 1) * (J + 1) + 1, 0);
+  for (int j = 0; j <= J; ++j) {
+    const double H = slow_step(j);
+    for (int L = 0; L < j; ++L)
+      below_all[(size_t)j * (J + 1) + L] = std::lower_bound(sorted.begin(), sorted.end(), std::ldexp(H, -L)) - sorted.begin();
+  }
+  below_all.back() = n;
+  PetscCall(phys_->SumOverRanks(below_all.data(), (int)below_all.size()));
+  const std::int64_t n_all = below_all.back();
+  double best = INFINITY;
+  int j_best = 0;
+  for (int j = 0; j <= J; ++j) {
+    const double H = slow_step(j);
     // Particles with dt in [H / 2^L, H / 2^(L-1)) are at level L.
-    double work = n;
-    PetscInt prev_below = n;  // particles with dt < H / 2^(L - 1) (all for L = 0)
+    double work = (double)n_all;
+    std::int64_t prev_below = n_all;  // particles with dt < H / 2^(L - 1) (all for L = 0)
     for (int L = 0; L <= j; ++L) {
-      const PetscInt below = L == j ? 0 : (PetscInt)(std::lower_bound(sorted.begin(), sorted.end(), std::ldexp(H, -L)) - sorted.begin());
+      const std::int64_t below = L == j ? 0 : below_all[(size_t)j * (J + 1) + L];
       const double count = (double)(prev_below - below);  // dt in [H / 2^L, H / 2^(L-1))
       const int c = ClassOfLevel(L);
       work += count * (c ? kFastWeight : 1) * std::min(std::pow(Ratio(), c), std::ldexp(1.0, j));
@@ -474,8 +566,8 @@ PetscErrorCode MultirateMRI::Classify(const double *y, double t_stop, int j_cap)
       level_[a] = std::max(level_[a], std::min(forced_[a], Lmax));
       deepest = std::max(deepest, level_[a]);
     }
-  const NeighbourList &lists = hydro_->scatter();
-  LimitLevels(n, {lists.offset.data(), lists.index.data()}, (int)opts_.limiter, level_.data());
+  PetscCall(phys_->MaxOverRanks(&deepest, 1));
+  PetscCall(LimitLevels());
   std::vector<int> cls(n);
   for (PetscInt a = 0; a < n; ++a) cls[a] = std::min(K - 1, ClassOfLevel(level_[a]));
   PetscCall(GroupClasses(cls, deepest));
@@ -528,20 +620,33 @@ PetscErrorCode MultirateMRI::Step(double t_stop, double *t_out) {
                  "-arkode_pc_type, or give a shorter slow step (-mr_dt_max)", t_, H_,
                  MRIStepGetReturnFlagName(flag));
     }
-    if (!fixed_ && flag < 0 && error_ == PETSC_ERR_FP && j_best_ > 0 && attempt < opts_.max_redo) {
+    // On several ranks the error is every rank's (the physics agrees on failures), its code
+    // the failing rank's: whether it is a floating-point one is reduced.
+    int failed[2] = {error_ == PETSC_ERR_FP, error_ != 0};
+    PetscCall(phys_->MaxOverRanks(failed, 2));
+    if (!fixed_ && flag < 0 && failed[0] && j_best_ > 0 && attempt < opts_.max_redo) {
       stats_.redone++;
       stats_.unstable++;
       j_cap = j_best_ - 1;
+      PetscCall(VecCopy(y_start_, y_));
+      // The limiter's pairs from a full F at the start (the failed step's last F was partial),
+      // the stable steps those of the start as before.
+      {
+        const double *y;
+        PetscCall(VecGetArrayRead(y_, &y));
+        PetscCall(StableSteps(y));
+        PetscCall(VecRestoreArrayRead(y_, &y));
+      }
       dt_ = dt_start_;
       dt_fresh_ = true;
-      PetscCall(VecCopy(y_start_, y_));
       continue;
     }
-    if (error_) {
+    if (failed[1]) {
       const char *text = nullptr;
-      PetscErrorMessage(error_, &text, nullptr);
-      SETERRQ(PETSC_COMM_SELF, error_, "The multirate step from t = %g over %g failed: %s (the "
-              "integration has gone unstable, or the input is bad)", t_, H_, text ? text : "");
+      if (error_) PetscErrorMessage(error_, &text, nullptr);
+      SETERRQ(PETSC_COMM_SELF, error_ ? error_ : PETSC_ERR_LIB, "The multirate step from t = %g over %g failed: %s (the "
+              "integration has gone unstable, or the input is bad)", t_, H_,
+              error_ ? (text ? text : "") : "on another MPI rank (its message says why)");
     }
     PetscCall(Flag(flag, "MRIStepEvolve"));
     stats_.class_steps[0]++;
@@ -554,12 +659,13 @@ PetscErrorCode MultirateMRI::Step(double t_stop, double *t_out) {
     PetscCall(VecGetArrayRead(y_, &y));
     PetscCall(StableSteps(y));
     PetscCall(VecRestoreArrayRead(y_, &y));
-    PetscInt woken = 0;
-    for (PetscInt a = 0; a < hydro_->size(); ++a)
+    std::int64_t woken = 0;  // over all ranks: every rank redoes the step, or none
+    for (PetscInt a = 0; a < phys_->size(); ++a)
       if (dt_[a] < opts_.wake_safety * h_[class_[a]] && level_[a] < Lmax) {
         forced_[a] = std::max(level_[a] + 1, LevelOfStep(dt_[a], H_, Lmax));
         ++woken;
       }
+    PetscCall(phys_->SumOverRanks(&woken, 1));
     dt_fresh_ = true;  // the next step classifies from these
     if (!woken || attempt >= opts_.max_redo) {
       t_ = t_reached;
@@ -588,6 +694,22 @@ PetscErrorCode MultirateMRI::Evolve(double t_stop) {
     double t;
     PetscCall(Step(t_stop, &t));
   }
+  PetscFunctionReturn(0);
+}
+
+}  // namespace sphark
+
+namespace sphark {
+
+PetscErrorCode SumMultirateStats(const ActivePhysics &physics, MultirateStats *s) {
+  PetscFunctionBeginUser;
+  std::vector<std::int64_t> v = {s->particle_updates, s->full_rhs_rows, s->fast_particle_steps};
+  v.insert(v.end(), s->class_particles, s->class_particles + kMaxClasses);
+  PetscCall(physics.SumOverRanks(v.data(), (int)v.size()));
+  s->particle_updates = v[0];
+  s->full_rhs_rows = v[1];
+  s->fast_particle_steps = v[2];
+  std::copy(v.begin() + 3, v.end(), s->class_particles);
   PetscFunctionReturn(0);
 }
 

@@ -2,7 +2,10 @@
 // by rate class with ARKODE MRIStep (two classes, or more nested through custom inner steppers) (include/sphark/multirate.hpp), one slow step per
 // TS step, so that TSSolve's monitors, post-steps and final-time handling work as for the other
 // types. It needs the physics itself, not only a right-hand side: SetMultirateHydro(ts, hydro)
-// (sphark run does it); the TS RHS function is not called. Exact final time MATCHSTEP (the slow
+// on one rank, SetMultiratePhysics(ts, physics) on several (sphark::Problem does both); the TS
+// RHS function is not called. On several ranks the state is the owned rows, the classes and
+// steps those of one rank (include/sphark/multirate.hpp); a migration (TSReset) sets it up
+// again; IMEX-MRI runs on one rank only. Exact final time MATCHSTEP (the slow
 // steps land on the end time); no interpolation, no rollback (TSEvent), no IFunction.
 //
 // Options (in -help under "Multirate (MRIStep) options"): -mr_classes, -mr_levels, -mr_ratio, -mr_limiter,
@@ -26,6 +29,7 @@ namespace {
 constexpr char kSetHydroName[] = "SpharkTSSetMultirateHydro_C";
 constexpr char kGetStatsMriName[] = "SpharkTSGetMultirateStats_C";
 constexpr char kFixClassesName[] = "SpharkTSFixMultirateClasses_C";
+constexpr char kSetPhysicsName[] = "SpharkTSSetMultiratePhysics_C";
 
 struct TSMri {
   internal::ImplicitStages stages;   // IMEX-MRI: the slow implicit part's solves (before mri:
@@ -33,6 +37,7 @@ struct TSMri {
   MultirateMRI mri;
   MultirateOptions opts;
   Hydro *hydro = nullptr;
+  ActivePhysics *physics = nullptr;  // more than one rank: the distributed physics (else hydro's)
   Vec wrapped = nullptr;             // the Vec the integrator steps (ts->vec_sol at set-up)
   PetscObjectState last_state = 0;   // its state after the last step
   bool ready = false;
@@ -49,15 +54,27 @@ bool ImplicitOn(const TSMri *m) {
   return o.conductivity != 0 || o.viscosity != 0 || o.cooling_rate != 0;
 }
 
+// The counters summed over the ranks. Collective.
+PetscErrorCode GlobalStats(TSMri *m, MultirateStats *s) {
+  PetscFunctionBegin;
+  *s = m->ready ? m->mri.stats() : MultirateStats();
+  if (m->physics) PetscCall(SumMultirateStats(*m->physics, s));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode TSStep_Mri(TS ts) {
   TSMri *m = Data(ts);
   PetscFunctionBegin;
-  PetscCheck(m->hydro, PetscObjectComm((PetscObject)ts), PETSC_ERR_ORDER,
+  PetscCheck(m->hydro || m->physics, PetscObjectComm((PetscObject)ts), PETSC_ERR_ORDER,
              "-ts_type mri steps sphark's hydrodynamics: call SetMultirateHydro(ts, hydro) first");
   PetscObjectState state;
   PetscCall(PetscObjectStateGet((PetscObject)ts->vec_sol, &state));
   if (!m->ready || m->wrapped != ts->vec_sol) {
     if (ImplicitOn(m)) {
+      PetscCheck(!m->physics, PetscObjectComm((PetscObject)ts), PETSC_ERR_SUP,
+                 "-ts_type mri with implicit physics (IMEX-MRI: -sph_conductivity, -sph_viscosity, "
+                 "-sph_cooling_rate) runs on one MPI rank only for now: use -ts_type arkode (IMEX "
+                 "ARKStep) on several ranks, or one rank");
       TSIFunction ifunction = nullptr;
       PetscCall(TSGetIFunction(ts, nullptr, &ifunction, nullptr));
       PetscCheck(ifunction, PetscObjectComm((PetscObject)ts), PETSC_ERR_ORDER,
@@ -73,7 +90,8 @@ PetscErrorCode TSStep_Mri(TS ts) {
     } else {
       m->mri.SetImplicit(nullptr, 0, 0, nullptr);
     }
-    PetscCall(m->mri.Setup(m->hydro, m->opts, ts->vec_sol, ts->ptime));
+    if (m->physics) PetscCall(m->mri.Setup(m->physics, m->opts, ts->vec_sol, ts->ptime));
+    else PetscCall(m->mri.Setup(m->hydro, m->opts, ts->vec_sol, ts->ptime));
     if (!m->fixed_classes.empty()) m->mri.FixClasses(m->fixed_classes, m->fixed_H);
     m->wrapped = ts->vec_sol;
     m->ready = true;
@@ -112,6 +130,7 @@ PetscErrorCode TSDestroy_Mri(TS ts) {
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, internal::kUsesImexName, nullptr));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, internal::kSetImplicitLinearName, nullptr));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kFixClassesName, nullptr));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetPhysicsName, nullptr));
   internal::ImplicitStages stages = Data(ts)->stages;  // freed after the MRIStep that uses it
   delete Data(ts);
   PetscCall(internal::ImplicitStagesDestroy(&stages));
@@ -152,7 +171,7 @@ PetscErrorCode TSView_Mri(TS ts, PetscViewer viewer) {
                                      m->opts.imex_coupling));
     PetscCall(internal::ImplicitStagesView(&m->stages, viewer));
     if (m->ready) {
-      const MultirateStats &s = m->mri.stats();
+      const MultirateStats &s = m->mri.stats();  // (one rank: IMEX-MRI)
       PetscCall(PetscViewerASCIIPrintf(viewer,
                                        "  implicit part: %lld evaluations, %lld Newton and %lld "
                                        "Krylov iterations, %lld Newton failures\n",
@@ -161,7 +180,8 @@ PetscErrorCode TSView_Mri(TS ts, PetscViewer viewer) {
     }
   }
   if (m->ready) {
-    const MultirateStats &s = m->mri.stats();
+    MultirateStats s;
+    PetscCall(GlobalStats(m, &s));
     PetscCall(PetscViewerASCIIPrintf(
         viewer,
         "  multirate: %lld slow steps (%lld redone, %lld particles woken), %lld fast steps, "
@@ -216,7 +236,14 @@ PetscErrorCode TSFixClasses_Mri(TS ts, const std::vector<int> *cls, double H) {
 
 PetscErrorCode TSGetMultirateStats_Mri(TS ts, MultirateStats *stats) {
   PetscFunctionBegin;
-  *stats = Data(ts)->ready ? Data(ts)->mri.stats() : MultirateStats();
+  PetscCall(GlobalStats(Data(ts), stats));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TSSetMultiratePhysics_Mri(TS ts, ActivePhysics *physics) {
+  PetscFunctionBegin;
+  Data(ts)->physics = physics;
+  Data(ts)->ready = false;
   PetscFunctionReturn(0);
 }
 
@@ -245,6 +272,7 @@ PetscErrorCode TSCreate_Mri(TS ts) {
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kUsesImexName, TSUsesImex_Mri));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetImplicitLinearName, TSSetImplicitLinear_Mri));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, kFixClassesName, TSFixClasses_Mri));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, kSetPhysicsName, TSSetMultiratePhysics_Mri));
   PetscFunctionReturn(0);
 }
 
@@ -253,6 +281,12 @@ PetscErrorCode TSCreate_Mri(TS ts) {
 PetscErrorCode SetMultirateHydro(TS ts, Hydro *hydro) {
   PetscFunctionBegin;
   PetscTryMethod(ts, kSetHydroName, (TS, Hydro *), (ts, hydro));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode SetMultiratePhysics(TS ts, ActivePhysics *physics) {
+  PetscFunctionBegin;
+  PetscTryMethod(ts, kSetPhysicsName, (TS, ActivePhysics *), (ts, physics));
   PetscFunctionReturn(0);
 }
 

@@ -402,19 +402,20 @@ PetscErrorCode Impl::CompleteForType(TS t) {
   if (completed && completed_type == type) PetscFunctionReturn(0);
   PetscCall(CheckTSTypeSupported(t));
   if (dist) {  // what does not run on more than one rank yet, refused by name
-    PetscBool multirate;
-    PetscCall(PetscObjectTypeCompareAny((PetscObject)t, &multirate, "mri", ""));
-    PetscCheck(!multirate, comm, PETSC_ERR_SUP,
-               "-ts_type %s (F on an active subset) runs on one MPI rank only for now: use a "
-               "single-rate type (arkode, cvode, rk, ...) or one rank",
-               type);
+    PetscBool mri;
+    PetscCall(PetscObjectTypeCompare((PetscObject)t, "mri", &mri));
+    PetscCheck(!(mri && implicit.active()), comm, PETSC_ERR_SUP,
+               "-ts_type mri with implicit physics (IMEX-MRI: -sph_conductivity, -sph_viscosity, "
+               "-sph_cooling_rate) runs on one MPI rank only for now: use -ts_type arkode (IMEX "
+               "ARKStep) on several ranks, or one rank");
   }
   PetscCall(SetMultirateHydro(t, &hydro));  // -ts_type mri steps the physics itself
-  if (dist) {  // kdkbins on the ranks: its physics, and ghosts within the wake-up's reach
+  if (dist) {  // kdkbins and mri on the ranks: their physics; ghosts within the wake-up's reach
     PetscBool kdk;
     PetscCall(PetscObjectTypeCompare((PetscObject)t, "kdkbins", &kdk));
     dist->SetReach(kdk ? kWakeReach : 1.0);
     PetscCall(SetTimeBinPhysics(t, dist_active.get()));
+    PetscCall(SetMultiratePhysics(t, dist_active.get()));
   }
   PetscCall(DefaultToLeapfrog(t));
   {  // PETSc 3.18's basicsymplectic hands its increment, not the state, to the domain check
