@@ -23,7 +23,12 @@
 //   * The coloured Jacobian (-sph_implicit_jacobian coloring) on the distributed matrix: a
 //     backward-Euler run takes the one-rank Newton and linear iterations and ends where it ends.
 //   * `sphark relax` (RelaxGlass on a communicator) ends where one rank ends.
-//   * What does not run in parallel yet (-ts_type kdkbins) is refused with a message.
+//   * Rate classes (-ts_type mri, MRIStep on F of an active subset): Sedov 3-D with two and with
+//     three classes (a wake-up redo in the first) ends where one rank ends, with the same slow,
+//     fast and redone steps, woken particles and particle updates per class; a migrating run
+//     matches one rank's as the other types do.
+//   * What does not run in parallel yet (IMEX-MRI: -ts_type mri with implicit physics) is
+//     refused with a message.
 #include <gtest/gtest.h>
 #include <petscts.h>
 
@@ -38,6 +43,7 @@
 
 #include "sphark/distributed_hydro.hpp"
 #include "sphark/glass.hpp"
+#include "sphark/multirate.hpp"
 #include "sphark/problem.hpp"
 #include "sphark/timebins.hpp"
 
@@ -316,6 +322,8 @@ struct Final {
   PetscInt steps = 0;
   PetscBool kdk = PETSC_FALSE;  // -ts_type kdkbins: its counters (summed over the ranks)
   sphark::TimeBinStats bins;
+  PetscBool mri = PETSC_FALSE;  // -ts_type mri: its counters (summed over the ranks)
+  sphark::MultirateStats mr;
   PetscInt newton = 0, linear = 0;  // the TS's nonlinear (SNES) and linear (KSP) iterations
   PetscInt colours = 0;             // the coloured Jacobian's colours (0 without it)
 };
@@ -345,6 +353,7 @@ void Run(MPI_Comm comm, const std::string &scene, const std::string &extra, Fina
   ASSERT_EQ(TSSolve(ts, Y), 0);
   ASSERT_EQ(TSGetStepNumber(ts, &out->steps), 0);
   ASSERT_EQ(sphark::GetTimeBinStats(ts, &out->bins, &out->kdk), 0);
+  ASSERT_EQ(sphark::GetMultirateStats(ts, &out->mr, &out->mri), 0);
   ASSERT_EQ(TSGetSNESIterations(ts, &out->newton), 0);
   ASSERT_EQ(TSGetKSPIterations(ts, &out->linear), 0);
   {
@@ -439,6 +448,32 @@ void CompareRuns(const std::string &scene, const std::string &extra, bool round_
                       scene.c_str(), k, (long long)many.bins.particle_updates, (long long)many.bins.woken,
                       (long long)one.bins.particle_updates, (long long)one.bins.woken);
       }
+      // Rate classes: the same classes and steps (the same slow, fast and redone steps, woken
+      // particles, F evaluations and rows of F per class; the particle counts are sums over
+      // the ranks, each rank's own rows).
+      EXPECT_EQ(one.mri, many.mri);
+      if (one.mri && many.mri) {
+        const sphark::MultirateStats &a = one.mr, &b = many.mr;
+        EXPECT_EQ(a.slow_steps, b.slow_steps) << scene << " on " << k << " ranks";
+        EXPECT_EQ(a.redone, b.redone) << scene << " on " << k << " ranks";
+        EXPECT_EQ(a.woken, b.woken) << scene << " on " << k << " ranks";
+        EXPECT_EQ(a.fast_steps, b.fast_steps) << scene << " on " << k << " ranks";
+        EXPECT_EQ(a.slow_evals, b.slow_evals) << scene << " on " << k << " ranks";
+        EXPECT_EQ(a.fast_evals, b.fast_evals) << scene << " on " << k << " ranks";
+        EXPECT_EQ(a.particle_updates, b.particle_updates) << scene << " on " << k << " ranks";
+        EXPECT_EQ(a.full_rhs_rows, b.full_rhs_rows) << scene << " on " << k << " ranks";
+        for (int c = 0; c < sphark::kMaxClasses; ++c) {
+          EXPECT_EQ(a.class_steps[c], b.class_steps[c]) << scene << " class " << c << " on " << k << " ranks";
+          EXPECT_EQ(a.class_evals[c], b.class_evals[c]) << scene << " class " << c << " on " << k << " ranks";
+          EXPECT_EQ(a.class_particles[c], b.class_particles[c]) << scene << " class " << c << " on " << k << " ranks";
+        }
+        if (WorldRank() == 0)
+          std::printf("  run %-12s %d ranks, mri: %lld slow steps (%lld redone, %lld woken), %lld fast steps, "
+                      "%lld particle updates (one rank: %lld, %lld, %lld, %lld, %lld)\n",
+                      scene.c_str(), k, (long long)b.slow_steps, (long long)b.redone, (long long)b.woken,
+                      (long long)b.fast_steps, (long long)b.particle_updates, (long long)a.slow_steps,
+                      (long long)a.redone, (long long)a.woken, (long long)a.fast_steps, (long long)a.particle_updates);
+      }
       if (iterations) {  // the same Newton and linear iterations (PC and Jacobian as one rank's)
         EXPECT_EQ(one.newton, many.newton) << scene << " Newton iterations on " << k << " ranks";
         EXPECT_EQ(one.linear, many.linear) << scene << " linear iterations on " << k << " ranks";
@@ -497,6 +532,17 @@ TEST(Parallel, ImexShearWaveIndependentOfRanks) { CompareRuns("shearwave2d", "-s
 TEST(Parallel, KdkSedov3DIndependentOfRanks) { CompareRuns("sedov3d", "-scene_n 12 -ts_max_time 0.05"); }
 TEST(Parallel, KdkSedov2DIndependentOfRanks) {
   CompareRuns("sedov2d", "-scene_n 32 -ts_max_time 0.02 -ts_type kdkbins -sph_cfl 0.2");
+}
+// Rate classes (-ts_type mri): Sedov 3-D at 12^3 (SPHENIX's conductivity switch as shipped) with
+// two classes, where -mr_wake 1 makes one slow step be taken again for 48 woken particles, and
+// with three classes at ratio 3. The classes come from reductions over the ranks (the smallest
+// stable step, the cost estimate's level counts, the classes in use, the limiter's sweeps, the
+// woken count): one left out gives other classes or steps on some rank count.
+TEST(Parallel, MriSedov3DIndependentOfRanks) {
+  CompareRuns("sedov3d", "-scene_n 12 -ts_max_time 0.05 -ts_type mri -sph_cfl 0.3 -mr_wake 1");
+}
+TEST(Parallel, MriThreeClassesSedov3DIndependentOfRanks) {
+  CompareRuns("sedov3d", "-scene_n 12 -ts_max_time 0.05 -ts_type mri -sph_cfl 0.3 -mr_classes 3 -mr_ratio 3");
 }
 TEST(Parallel, KdkSwitchesSedov2DIndependentOfRanks) {
   CompareRuns("sedov2d", "-scene_n 32 -ts_max_time 0.02 -ts_type kdkbins -sph_cfl 0.2 -sph_av_switch cullen-dehnen -sph_ac_switch sphenix");
@@ -581,7 +627,7 @@ TEST(Parallel, GlassRelaxationIndependentOfRanks) {
 // restarts the TS; the one-rank run restarts its TS at the same times (TSReset), so both take
 // the same steps.
 void Advect(MPI_Comm comm, const char *type, double cfl, std::vector<double> *final_v, std::vector<double> *final_x,
-            int *min_changes, int *migrations, double *conservation) {
+            int *min_changes, int *migrations, double *conservation, double h_tol = 0) {
   const int n = 120;
   sphark::HydroInitialState s;
   s.parts.box.dim = 1;
@@ -600,6 +646,7 @@ void Advect(MPI_Comm comm, const char *type, double cfl, std::vector<double> *fi
   sphark::HydroOptions ho;
   ho.gamma = 5.0 / 3.0;
   if (cfl > 0) ho.cfl = cfl;
+  if (h_tol > 0) ho.h_tol = h_tol;
   sphark::Problem problem(comm);
   ASSERT_EQ(problem.SetPhysics(ho), 0);
   ASSERT_EQ(problem.SetParticles(s), 0);
@@ -667,13 +714,28 @@ void Advect(MPI_Comm comm, const char *type, double cfl, std::vector<double> *fi
 }
 
 // type: the TS type (kdkbins: a new time line in every segment, all bins synchronised at its
-// end, where the particles migrate), cfl its -sph_cfl (0: the default).
-void MigrationMatchesOneRank(const char *type, double cfl) {
+// end, where the particles migrate), cfl its -sph_cfl (0: the default). round_off_limited: the
+// final state to 10 times the one-rank run's own change when its h moves at its rounding level
+// (h_tol 2e-14 instead of 1e-13, as CompareRuns), when that exceeds 1e-12.
+void MigrationMatchesOneRank(const char *type, double cfl, bool round_off_limited = false) {
   ASSERT_EQ(PetscOptionsClear(nullptr), 0);
   std::vector<double> v1, x1;
   int changes1, migrations1;
   double cons1;
   Advect(PETSC_COMM_SELF, type, cfl, &v1, &x1, &changes1, &migrations1, &cons1);
+  double tol_v = 1e-12, tol_x = 1e-12;
+  if (round_off_limited) {
+    std::vector<double> v2, x2;
+    int changes2, migrations2;
+    double cons2;
+    Advect(PETSC_COMM_SELF, type, cfl, &v2, &x2, &changes2, &migrations2, &cons2, 2e-14);
+    bool sv, sx;
+    const double sens_v = RelDiff(v1, v2, &sv), sens_x = RelDiff(x1, x2, &sx);
+    tol_v = std::max(tol_v, 10 * sens_v);
+    tol_x = std::max(tol_x, 10 * sens_x);
+    if (WorldRank() == 0)
+      std::printf("  advection (%s) 1 rank at h_tol 2e-14 against 1e-13: x %.1e, v %.1e\n", type, sens_x, sens_v);
+  }
   for (int k = 2; k <= WorldSize(); ++k) {
     MPI_Comm comm = FirstRanks(k);
     if (comm != MPI_COMM_NULL) {
@@ -683,8 +745,8 @@ void MigrationMatchesOneRank(const char *type, double cfl) {
       Advect(comm, type, cfl, &v, &x, &changes, &migrations, &cons);
       bool sv, sx;
       const double dv = RelDiff(v1, v, &sv), dx = RelDiff(x1, x, &sx);
-      EXPECT_LE(dv, 1e-12) << k << " ranks";
-      EXPECT_LE(dx, 1e-12) << k << " ranks";
+      EXPECT_LE(dv, tol_v) << k << " ranks";
+      EXPECT_LE(dx, tol_x) << k << " ranks";
       EXPECT_GE(changes, 2) << "every particle should change owner at least twice on " << k << " ranks";
       EXPECT_LE(cons, 1e-14) << "mass, momentum, energy across the migrations on " << k << " ranks";
       if (WorldRank() == 0)
@@ -699,12 +761,13 @@ void MigrationMatchesOneRank(const char *type, double cfl) {
 
 TEST(Parallel, MigrationConservesAndMatchesOneRank) { MigrationMatchesOneRank(TSRK, 0); }
 TEST(Parallel, KdkMigrationConservesAndMatchesOneRank) { MigrationMatchesOneRank("kdkbins", 0.25); }
+TEST(Parallel, MriMigrationConservesAndMatchesOneRank) { MigrationMatchesOneRank("mri", 0.3, true); }
 
 // What does not run on more than one rank yet says so (on every rank), and does not hang.
 TEST(Parallel, RefusesWhatIsNotDistributedYet) {
   if (WorldSize() < 2) GTEST_SKIP() << "needs 2 ranks";
   ASSERT_EQ(PetscOptionsClear(nullptr), 0);
-  const std::string file = std::string(SPHARK_SOURCE_DIR) + "/options/sod1d.opts";
+  const std::string file = std::string(SPHARK_SOURCE_DIR) + "/options/diffusion1d.opts";
   ASSERT_EQ(PetscOptionsInsertFile(PETSC_COMM_SELF, nullptr, file.c_str(), PETSC_TRUE), 0);
   ASSERT_EQ(PetscOptionsInsertString(nullptr, "-ts_type mri"), 0);
   sphark::Problem problem(PETSC_COMM_WORLD);
@@ -721,7 +784,7 @@ TEST(Parallel, RefusesWhatIsNotDistributedYet) {
   ASSERT_EQ(problem.CreateState(&Y), 0);
   ASSERT_EQ(TSCreate(PETSC_COMM_WORLD, &ts), 0);
   ASSERT_EQ(problem.SetUpTS(ts, Y), 0);
-  EXPECT_NE(TSSetFromOptions(ts), 0);  // rate classes (MRIStep): one rank only
+  EXPECT_NE(TSSetFromOptions(ts), 0);  // IMEX-MRI (rate classes with implicit physics): one rank only
   TSDestroy(&ts);
   VecDestroy(&Y);
   PetscOptionsClear(nullptr);
