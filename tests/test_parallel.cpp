@@ -544,6 +544,124 @@ TEST(Parallel, MriSedov3DIndependentOfRanks) {
 TEST(Parallel, MriThreeClassesSedov3DIndependentOfRanks) {
   CompareRuns("sedov3d", "-scene_n 12 -ts_max_time 0.05 -ts_type mri -sph_cfl 0.3 -mr_classes 3 -mr_ratio 3");
 }
+// MultirateMRI on DistributedActivePhysics with owners chosen here: x slabs of the periodic
+// cube (halves on 2 ranks, halves and a rank that owns nothing on 3, thirds and an empty rank on
+// 4), a hot spot (e 100 times the rest, 8 particles) just below x = 1/2, so that one rank holds every fast
+// particle and the limiter must raise particles of its neighbour rank through pairs across the
+// cut (a rank's own finest level is not the global one) and an empty rank takes part in every
+// collective call. Final state to 1e-12 and the same counters as one rank's MultirateMRI.
+void MriOwnersRun(MPI_Comm comm, const Particles &p, const std::vector<int> &owner, int classes,
+                  std::vector<double> *final_y, sphark::MultirateStats *stats) {
+  int rank;
+  MPI_Comm_rank(comm, &rank);
+  sphark::HydroOptions ho;
+  ho.cfl = 0.3;
+  sphark::MultirateOptions mo;
+  mo.classes = classes;
+  mo.wake_safety = 1;
+  const int bs = p.layout.bs;
+  std::vector<double> mass, y;
+  std::vector<std::int64_t> gid;
+  for (size_t a = 0; a < p.mass.size(); ++a)
+    if (owner[a] == rank) {
+      gid.push_back((std::int64_t)a);
+      mass.push_back(p.mass[a]);
+      y.insert(y.end(), &p.y[a * bs], &p.y[(a + 1) * bs]);
+    }
+  sphark::Hydro local;
+  ASSERT_EQ(local.Setup(ho, p.box, {}, p.layout, true), 0);
+  sphark::DistributedHydro dist;
+  ASSERT_EQ(dist.Setup(comm, &local, ho, p.box, p.layout, mass, gid), 0);
+  sphark::DistributedActivePhysics phys(&dist);
+  Vec v;
+  ASSERT_EQ(VecCreateMPI(comm, (PetscInt)y.size(), PETSC_DETERMINE, &v), 0);
+  double *pv;
+  ASSERT_EQ(VecGetArray(v, &pv), 0);
+  std::copy(y.begin(), y.end(), pv);
+  ASSERT_EQ(VecRestoreArray(v, &pv), 0);
+  {
+    sphark::MultirateMRI mri;
+    ASSERT_EQ(mri.Setup(&phys, mo, v, 0.0), 0);
+    ASSERT_EQ(mri.Evolve(0.02), 0);
+    *stats = mri.stats();
+    ASSERT_EQ(sphark::SumMultirateStats(phys, stats), 0);
+  }
+  // The rows in global order on every rank.
+  const PetscScalar *pr;
+  ASSERT_EQ(VecGetArrayRead(v, &pr), 0);
+  std::vector<double> mine((size_t)p.mass.size() * bs, 0.0);
+  for (size_t i = 0; i < gid.size(); ++i) std::copy(&pr[i * bs], &pr[(i + 1) * bs], &mine[(size_t)gid[i] * bs]);
+  ASSERT_EQ(VecRestoreArrayRead(v, &pr), 0);
+  final_y->resize(mine.size());
+  MPI_Allreduce(mine.data(), final_y->data(), (int)mine.size(), MPI_DOUBLE, MPI_SUM, comm);
+  VecDestroy(&v);
+}
+
+TEST(Parallel, MriOwnersAcrossTheFastRegion) {
+  const int nl = 12, n = nl * nl * nl;
+  Particles p;
+  p.box.dim = 3;
+  for (int k = 0; k < 3; ++k) p.box.periodic[k] = true;
+  p.layout = sphark::StateLayout::Make(3, false, true, false);
+  const int bs = p.layout.bs;
+  p.y.assign((size_t)n * bs, 0.0);
+  p.mass.assign(n, 1.0 / n);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-0.1, 0.1);
+  for (int a = 0; a < n; ++a) {
+    const int idx[3] = {a % nl, (a / nl) % nl, a / (nl * nl)};
+    double r2 = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double x = (idx[k] + 0.5 + u(rng)) / nl;
+      p.y[(size_t)a * bs + p.layout.r + k] = x;
+      const double c = k == 0 ? 0.40 : 0.5;
+      r2 += (x - c) * (x - c);
+    }
+    p.y[(size_t)a * bs + p.layout.e] = r2 < 0.09 * 0.09 ? 100.0 : 1.0;
+  }
+  for (int classes : {2, 3}) {
+    std::vector<double> y1;
+    sphark::MultirateStats s1;
+    {
+      std::vector<int> all(n, 0);
+      MriOwnersRun(PETSC_COMM_SELF, p, all, classes, &y1, &s1);
+    }
+    for (int k = 2; k <= WorldSize(); ++k) {
+      MPI_Comm comm = FirstRanks(k);
+      if (comm != MPI_COMM_NULL) {
+        const int slabs = std::max(2, k - 1);
+        std::vector<int> owner(n);
+        for (int a = 0; a < n; ++a)
+          owner[a] = std::min(slabs - 1, (int)(p.y[(size_t)a * bs + p.layout.r] * slabs));
+        std::vector<double> y;
+        sphark::MultirateStats s;
+        MriOwnersRun(comm, p, owner, classes, &y, &s);
+        bool same;
+        const double d = RelDiff(y1, y, &same);
+        EXPECT_LE(d, 1e-12) << classes << " classes on " << k << " ranks";
+        EXPECT_EQ(s1.slow_steps, s.slow_steps) << classes << " classes on " << k << " ranks";
+        EXPECT_EQ(s1.redone, s.redone) << classes << " classes on " << k << " ranks";
+        EXPECT_EQ(s1.woken, s.woken) << classes << " classes on " << k << " ranks";
+        EXPECT_EQ(s1.fast_steps, s.fast_steps) << classes << " classes on " << k << " ranks";
+        EXPECT_EQ(s1.particle_updates, s.particle_updates) << classes << " classes on " << k << " ranks";
+        for (int c = 0; c < sphark::kMaxClasses; ++c)
+          EXPECT_EQ(s1.class_particles[c], s.class_particles[c]) << classes << " classes, class " << c << " on " << k << " ranks";
+        if (WorldRank() == 0)
+          std::printf("  mri, hot spot at a rank cut, %d classes, %d ranks (%d slabs): %lld slow steps (%lld redone, "
+                      "%lld woken), %lld fast steps, %lld particle updates, fast class %.1f (one rank: %lld, %lld, "
+                      "%lld, %lld, %lld); state to %.1e%s\n",
+                      classes, k, slabs, (long long)s.slow_steps, (long long)s.redone, (long long)s.woken,
+                      (long long)s.fast_steps, (long long)s.particle_updates,
+                      s.slow_steps ? (double)s.fast_particle_steps / s.slow_steps : 0.0, (long long)s1.slow_steps,
+                      (long long)s1.redone, (long long)s1.woken, (long long)s1.fast_steps,
+                      (long long)s1.particle_updates, d, same ? " (bit for bit)" : "");
+        MPI_Comm_free(&comm);
+      }
+      MPI_Barrier(PETSC_COMM_WORLD);
+    }
+  }
+}
+
 TEST(Parallel, KdkSwitchesSedov2DIndependentOfRanks) {
   CompareRuns("sedov2d", "-scene_n 32 -ts_max_time 0.02 -ts_type kdkbins -sph_cfl 0.2 -sph_av_switch cullen-dehnen -sph_ac_switch sphenix");
 }
