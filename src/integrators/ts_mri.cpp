@@ -14,6 +14,7 @@
 #include <petsc/private/tsimpl.h>
 
 #include <cmath>
+#include <cstdint>
 #include <new>
 #include <vector>
 
@@ -41,6 +42,8 @@ struct TSMri {
   Vec wrapped = nullptr;             // the Vec the integrator steps (ts->vec_sol at set-up)
   PetscObjectState last_state = 0;   // its state after the last step
   bool ready = false;
+  bool started = false;              // mri has been set up (its counters are this TS's)
+  MultirateStats total;              // the counters of the set-ups before the current one
   std::vector<int> fixed_classes;    // FixMultirateClasses (empty: chosen at every step)
   double fixed_H = 0;
 };
@@ -54,10 +57,26 @@ bool ImplicitOn(const TSMri *m) {
   return o.conductivity != 0 || o.viscosity != 0 || o.cooling_rate != 0;
 }
 
-// The counters summed over the ranks. Collective.
+// Adds every counter of s to *to.
+void Accumulate(MultirateStats *to, const MultirateStats &s) {
+  std::int64_t *t = &to->slow_steps;
+  const std::int64_t *f = &s.slow_steps;
+  static_assert(sizeof(MultirateStats) % sizeof(std::int64_t) == 0, "MultirateStats holds counters only");
+  for (size_t i = 0; i < sizeof(MultirateStats) / sizeof(std::int64_t); ++i) t[i] += f[i];
+}
+
+// This rank's counters over every set-up so far (a migration's TSReset sets up again: the
+// counters are kept across it).
+MultirateStats Total(const TSMri *m) {
+  MultirateStats t = m->total;
+  if (m->started) Accumulate(&t, m->mri.stats());
+  return t;
+}
+
+// The same with the particle counts summed over the ranks. Collective.
 PetscErrorCode GlobalStats(TSMri *m, MultirateStats *s) {
   PetscFunctionBegin;
-  *s = m->ready ? m->mri.stats() : MultirateStats();
+  *s = Total(m);
   if (m->physics) PetscCall(SumMultirateStats(*m->physics, s));
   PetscFunctionReturn(0);
 }
@@ -90,6 +109,8 @@ PetscErrorCode TSStep_Mri(TS ts) {
     } else {
       m->mri.SetImplicit(nullptr, 0, 0, nullptr);
     }
+    if (m->started) Accumulate(&m->total, m->mri.stats());
+    m->started = true;
     if (m->physics) PetscCall(m->mri.Setup(m->physics, m->opts, ts->vec_sol, ts->ptime));
     else PetscCall(m->mri.Setup(m->hydro, m->opts, ts->vec_sol, ts->ptime));
     if (!m->fixed_classes.empty()) m->mri.FixClasses(m->fixed_classes, m->fixed_H);
@@ -171,7 +192,7 @@ PetscErrorCode TSView_Mri(TS ts, PetscViewer viewer) {
                                      m->opts.imex_coupling));
     PetscCall(internal::ImplicitStagesView(&m->stages, viewer));
     if (m->ready) {
-      const MultirateStats &s = m->mri.stats();  // (one rank: IMEX-MRI)
+      const MultirateStats s = Total(m);  // (one rank: IMEX-MRI)
       PetscCall(PetscViewerASCIIPrintf(viewer,
                                        "  implicit part: %lld evaluations, %lld Newton and %lld "
                                        "Krylov iterations, %lld Newton failures\n",
@@ -196,13 +217,14 @@ PetscErrorCode TSView_Mri(TS ts, PetscViewer viewer) {
 PetscErrorCode TSGetIntegratorStats_Mri(TS ts, IntegratorStats *stats) {
   TSMri *m = Data(ts);
   PetscFunctionBegin;
+  const MultirateStats s = Total(m);  // (steps, evaluations, iterations: every rank's)
   stats->steps = ts->steps;
-  stats->rejected = m->ready ? (PetscInt)m->mri.stats().redone : 0;
-  stats->rhs_evals = m->ready ? (PetscInt)(m->mri.stats().slow_evals + m->mri.stats().fast_evals) : 0;
+  stats->rejected = m->ready ? (PetscInt)s.redone : 0;
+  stats->rhs_evals = m->ready ? (PetscInt)(s.slow_evals + s.fast_evals) : 0;
   if (m->ready) {
-    stats->nonlinear_iters = (PetscInt)m->mri.stats().newton_iters;
-    stats->linear_iters = (PetscInt)m->mri.stats().krylov_iters;
-    stats->nonlinear_fails = (PetscInt)m->mri.stats().newton_fails;
+    stats->nonlinear_iters = (PetscInt)s.newton_iters;
+    stats->linear_iters = (PetscInt)s.krylov_iters;
+    stats->nonlinear_fails = (PetscInt)s.newton_fails;
   }
   PetscFunctionReturn(0);
 }
