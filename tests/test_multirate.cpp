@@ -8,11 +8,14 @@
 #include <gtest/gtest.h>
 #include <nvector/nvector_petsc.h>
 
+#include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <vector>
 
 #include "state_values.hpp"
+#include "sphark/active_physics.hpp"
 #include "sphark/hydro.hpp"
 #include "sphark/integrators.hpp"
 #include "sphark/multirate.hpp"
@@ -512,4 +515,41 @@ TEST(TimeBins, LimiterAndWakeUpKeepTheBlastsEnergy) {
   EXPECT_LT(std::fabs(dE[1]), 3e-3);
   EXPECT_GT(std::fabs(dE[0]), 30 * std::fabs(dE[1])) << "without them the energy goes wrong";
   EXPECT_LT(updates[1], 0.5 * ticks[1] * n) << "individual steps: most particles sleep";
+}
+
+// The limiter's fixed point: after every tick no due particle is more than delta levels slower
+// than a pair partner (r_ab < max(h_a, h_b)) at the levels as they stand, however long the
+// chain of raises that gets there (the partners of a raised particle are asked again even when
+// an earlier sweep left them alone). Wake-ups off, so nothing moves a level after the limiter.
+TEST(TimeBins, LimiterReachesItsFixedPointOverThePairs) {
+  const PetscInt n = 400;
+  const Gas g = Blast(n);
+  HydroOptions o;
+  o.gamma = 1.4;
+  Hydro hydro;
+  ASSERT_EQ(hydro.Setup(o, g.box, g.mass, g.layout), 0);
+  Vec v = MakeVec(g.y);
+  TimeBinOptions to;
+  to.limiter = 1;
+  to.wake = PETSC_FALSE;
+  to.fine_start = PETSC_FALSE;
+  TimeBinKDK kdk;
+  ASSERT_EQ(kdk.Setup(&hydro, to, v, 0.0, 0.05), 0);
+  double t = 0;
+  std::int64_t checked = 0, limited = 0;
+  while (!kdk.done()) {
+    ASSERT_EQ(kdk.Step(&t), 0);
+    if (kdk.done()) break;
+    const std::vector<int> &level = kdk.levels();
+    for (PetscInt a : kdk.last_active()) {
+      int most = INT_MIN;
+      ForEachPartner(hydro, a, [&](PetscInt b) { most = std::max(most, level[b]); });
+      ASSERT_GE(level[a], most - (int)to.limiter) << "particle " << a << " at t = " << t;
+      ++checked;
+      limited += most - (int)to.limiter == level[a];
+    }
+  }
+  std::printf("limiter: %lld due particles checked, %lld at the limit\n", (long long)checked, (long long)limited);
+  EXPECT_GT(limited, 0) << "the limiter should bind somewhere";
+  VecDestroy(&v);
 }

@@ -227,6 +227,10 @@ class DistributedHydro {
   // Every rank learns whether any rank failed (ierr != 0) or flagged; returns the collective
   // error (the failing rank's own, a short one on the others).
   PetscErrorCode Agree(PetscErrorCode ierr, const char *what);
+  // After the force pass of the local rows set[0..k): the switches' rates of those rows, the
+  // ghosts' accelerations first from their owners (the switch's div a). Nothing without an
+  // evolving switch. Collective.
+  PetscErrorCode SwitchRates(const PetscInt *set, PetscInt k);
 
   MPI_Comm comm_ = MPI_COMM_NULL;
   int rank_ = 0, size_ = 1;

@@ -78,6 +78,9 @@ class TimeBinKDK {
   bool done() const { return now_ >= end_; }
   const TimeBinStats &stats() const { return stats_; }  // this rank's counts (ticks: all ranks')
   double last_step() const { return last_dt_; }
+  // Each owned particle's level, and the particles due at the last tick (ascending).
+  const std::vector<int> &levels() const { return level_; }
+  const std::vector<PetscInt> &last_active() const { return active_; }
 
  private:
   PetscErrorCode Force(const std::vector<PetscInt> &active);
@@ -106,6 +109,7 @@ class TimeBinKDK {
   std::vector<int> partner_;         // the limiter: the fastest level among each active one's neighbours
   std::vector<int> demand_;          // the wake-up: the fastest active neighbour's level (INT_MIN: none)
   std::vector<int> floor_;           // the wake-up: the level a source must exceed to wake b (INT_MAX: none)
+  std::vector<PetscInt> candidates_; // the limiter: the active ones it may raise (below L_max - delta)
   std::vector<PetscInt> limited_;    // the active ones the limiter or the wake-up still asks about
   std::vector<PetscInt> raised_;     // the limiter: the ones its last sweep raised
   std::vector<char> mark_;           // the limiter: the partners of those

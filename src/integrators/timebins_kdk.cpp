@@ -108,13 +108,16 @@ PetscErrorCode TimeBinKDK::NewSteps(const std::vector<PetscInt> &active) {
   // L_max - delta): a particle at L_max - delta or above is never raised, so the sweeps ask only
   // about the others; and a sweep after the first only about the partners of the ones the last
   // sweep raised (the others' partner maxima are those of the last sweep, which they meet): the
-  // same levels as sweeping all of them, in fewer pair visits.
+  // same levels as sweeping all of them, in fewer pair visits. The partners of the raised ones
+  // are asked whether or not the last sweep asked them (a particle the first sweep left alone
+  // can be raised by a partner the second raised).
   int finest_all = INT_MIN;
   for (int l : level_) finest_all = std::max(finest_all, l);
   PetscCall(phys_->MaxOverRanks(&finest_all, 1));
-  limited_.clear();
+  candidates_.clear();
   for (PetscInt a : active)
-    if (level_[a] < finest_all - delta) limited_.push_back(a);
+    if (level_[a] < finest_all - delta) candidates_.push_back(a);
+  limited_ = candidates_;
   for (int changed = 1; changed;) {
     const PetscInt m = (PetscInt)limited_.size();
     partner_.resize(m);
@@ -132,12 +135,9 @@ PetscErrorCode TimeBinKDK::NewSteps(const std::vector<PetscInt> &active) {
     if (!changed) break;
     mark_.assign(level_.size(), 0);
     PetscCall(phys_->PartnerMark(raised_.data(), (PetscInt)raised_.size(), mark_.data()));
-    PetscInt keep = 0;
-    for (PetscInt i = 0; i < m; ++i) {
-      const PetscInt a = limited_[i];
-      if (mark_[a] && level_[a] < finest_all - delta) limited_[keep++] = a;
-    }
-    limited_.resize(keep);
+    limited_.clear();
+    for (PetscInt a : candidates_)
+      if (mark_[a] && level_[a] < finest_all - delta) limited_.push_back(a);
   }
   // The start of the time line: every particle on the finest level in use (-kdk_fine_start).
   // The levels of the initial state know nothing of the forces to come: next to a hot region the

@@ -32,7 +32,7 @@ constexpr int kMaxAttempts = 8;
 PetscErrorCode DistributedHydro::RhsActive(const double *y, const PetscInt *active, PetscInt k, double *f,
                                            Hydro::ActiveCost *cost) {
   PetscFunctionBeginUser;
-  const int bs = layout_.bs, d = box_.dim;
+  const int bs = layout_.bs;
   for (PetscInt i = 0; i < k; ++i)
     PetscCheck(active[i] >= 0 && active[i] < n_own_ && (i == 0 || active[i] > active[i - 1]), PETSC_COMM_SELF,
                PETSC_ERR_ARG_OUTOFRANGE, "Active particle %" PetscInt_FMT " is not in 0..%" PetscInt_FMT " or not ascending",
@@ -156,18 +156,7 @@ PetscErrorCode DistributedHydro::RhsActive(const double *y, const PetscInt *acti
   PetscErrorCode ierr = n_loc_ > 0 ? local_->GhostedForces(y_loc_.data(), active_loc_.data(), k, f_loc_.data()) : 0;
   PetscCall(Agree(ierr, "The force pass"));
   for (PetscInt l : active_loc_) c.force_pairs += local_->list_end(l) - local_->list_begin(l);
-  if ((layout_.HasAlpha() || layout_.HasAlphaU()) && !opts_.static_medium) {
-    if (layout_.HasAlpha()) {  // the ghosts' accelerations from their owners (the switch's div a)
-      send3_.assign(3 * (size_t)n_own_, 0.0);
-      for (PetscInt i = 0; i < n_own_; ++i)
-        for (int j = 0; j < d; ++j) send3_[3 * (size_t)i + j] = f_loc_[(size_t)owned_local_[i] * bs + layout_.v + j];
-      PetscCall(Broadcast(unit3_, send3_.data(), recv3_.data()));
-      for (PetscInt l = 0; l < n_loc_; ++l)
-        for (int j = 0; j < d; ++j) f_loc_[(size_t)l * bs + layout_.v + j] = recv3_[3 * (size_t)l + j];
-    }
-    ierr = n_loc_ > 0 ? local_->GhostedSwitches(y_loc_.data(), active_loc_.data(), k, f_loc_.data()) : 0;
-    PetscCall(Agree(ierr, "The switches' rates"));
-  }
+  PetscCall(SwitchRates(active_loc_.data(), k));
   for (PetscInt i = 0; i < k; ++i) {
     const PetscInt l = active_loc_[i];
     std::copy(&f_loc_[(size_t)l * bs], &f_loc_[(size_t)(l + 1) * bs], &f[(size_t)active[i] * bs]);

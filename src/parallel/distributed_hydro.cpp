@@ -141,6 +141,23 @@ PetscErrorCode DistributedHydro::Broadcast(MPI_Datatype unit, const void *root, 
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode DistributedHydro::SwitchRates(const PetscInt *set, PetscInt k) {
+  PetscFunctionBeginUser;
+  if (!(layout_.HasAlpha() || layout_.HasAlphaU()) || opts_.static_medium) PetscFunctionReturn(0);
+  const int d = box_.dim, bs = layout_.bs;
+  if (layout_.HasAlpha()) {  // the ghosts' accelerations from their owners (the switch's div a)
+    send3_.assign(3 * (size_t)n_own_, 0.0);
+    for (PetscInt i = 0; i < n_own_; ++i)
+      for (int j = 0; j < d; ++j) send3_[3 * (size_t)i + j] = f_loc_[(size_t)owned_local_[i] * bs + layout_.v + j];
+    PetscCall(Broadcast(unit3_, send3_.data(), recv3_.data()));
+    for (PetscInt l = 0; l < n_loc_; ++l)
+      for (int j = 0; j < d; ++j) f_loc_[(size_t)l * bs + layout_.v + j] = recv3_[3 * (size_t)l + j];
+  }
+  const PetscErrorCode ierr = n_loc_ > 0 ? local_->GhostedSwitches(y_loc_.data(), set, k, f_loc_.data()) : 0;
+  PetscCall(Agree(ierr, "The switches' rates"));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode DistributedHydro::Agree(PetscErrorCode ierr, const char *what) {
   PetscFunctionBeginUser;
   int mine = ierr ? 1 : 0, any = 0;
@@ -258,7 +275,7 @@ PetscErrorCode DistributedHydro::EnsurePattern(const double *y, double *D_out) {
 
 PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool forces) {
   PetscFunctionBeginUser;
-  const int d = box_.dim, bs = layout_.bs;
+  const int bs = layout_.bs;
   last_valid_ = false;
   double D = 0;
   PetscCall(EnsurePattern(y, &D));
@@ -347,18 +364,7 @@ PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool force
   }
   ierr = n_loc_ > 0 ? local_->GhostedForces(y_loc_.data(), owned_local_.data(), n_own_, f_loc_.data()) : 0;
   PetscCall(Agree(ierr, "The force pass"));
-  if ((layout_.HasAlpha() || layout_.HasAlphaU()) && !opts_.static_medium) {
-    if (layout_.HasAlpha()) {  // the ghosts' accelerations from their owners (the switch's div a)
-      send3_.assign(3 * (size_t)n_own_, 0.0);
-      for (PetscInt i = 0; i < n_own_; ++i)
-        for (int k = 0; k < d; ++k) send3_[3 * (size_t)i + k] = f_loc_[(size_t)owned_local_[i] * bs + layout_.v + k];
-      PetscCall(Broadcast(unit3_, send3_.data(), recv3_.data()));
-      for (PetscInt l = 0; l < n_loc_; ++l)
-        for (int k = 0; k < d; ++k) f_loc_[(size_t)l * bs + layout_.v + k] = recv3_[3 * (size_t)l + k];
-    }
-    ierr = n_loc_ > 0 ? local_->GhostedSwitches(y_loc_.data(), owned_local_.data(), n_own_, f_loc_.data()) : 0;
-    PetscCall(Agree(ierr, "The switches' rates"));
-  }
+  PetscCall(SwitchRates(owned_local_.data(), n_own_));
   for (PetscInt i = 0; i < n_own_; ++i) {
     const PetscInt l = owned_local_[i];
     std::copy(&f_loc_[(size_t)l * bs], &f_loc_[(size_t)(l + 1) * bs], &f[(size_t)i * bs]);

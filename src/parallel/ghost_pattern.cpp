@@ -77,23 +77,38 @@ bool Reaches(const Box &box, const double *x, double r, const double *nodes, int
   return Reaches(box, x, r, nodes, 2 * node + 1, depth + 1) || Reaches(box, x, r, nodes, 2 * node + 2, depth + 1);
 }
 
+// out[r] sent to rank r, for every r: what the ranks sent this one, rank after rank, into recv,
+// rank r's part from rdispl[r] to rdispl[r + 1]. An MPI_Alltoall of the counts, an
+// MPI_Alltoallv of the values. Collective.
+template <class T>
+PetscErrorCode ExchangeByRank(MPI_Comm comm, PetscMPIInt size, const std::vector<std::vector<T>> &out, MPI_Datatype type,
+                              std::vector<T> *recv, std::vector<int> *rdispl) {
+  PetscFunctionBeginUser;
+  std::vector<int> scount(size), rcount(size), sdispl(size + 1, 0);
+  rdispl->assign(size + 1, 0);
+  for (int r = 0; r < size; ++r) scount[r] = (int)out[r].size();
+  PetscCallMPI(MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm));
+  for (int r = 0; r < size; ++r) {
+    sdispl[r + 1] = sdispl[r] + scount[r];
+    (*rdispl)[r + 1] = (*rdispl)[r] + rcount[r];
+  }
+  std::vector<T> sbuf(sdispl[size]);
+  recv->resize((*rdispl)[size]);
+  for (int r = 0; r < size; ++r) std::copy(out[r].begin(), out[r].end(), sbuf.begin() + sdispl[r]);
+  PetscCallMPI(MPI_Alltoallv(sbuf.data(), scount.data(), sdispl.data(), type, recv->data(), rcount.data(),
+                             rdispl->data(), type, comm));
+  PetscFunctionReturn(0);
+}
+
 // The exports out[r] ((owner offset, global index) pairs for rank r) sent, and the local set
 // (the owned particles and what the others sent, sorted by global index) made a PetscSF.
 PetscErrorCode FinishPattern(MPI_Comm comm, PetscMPIInt rank, PetscMPIInt size, const std::vector<std::int64_t> &gid,
                              const std::vector<std::vector<std::int64_t>> &out, GhostPattern *p) {
   PetscFunctionBeginUser;
   const PetscInt n_own = (PetscInt)gid.size();
-  std::vector<int> scount(size), rcount(size), sdispl(size + 1, 0), rdispl(size + 1, 0);
-  for (int r = 0; r < size; ++r) scount[r] = (int)out[r].size();
-  PetscCallMPI(MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm));
-  for (int r = 0; r < size; ++r) {
-    sdispl[r + 1] = sdispl[r] + scount[r];
-    rdispl[r + 1] = rdispl[r] + rcount[r];
-  }
-  std::vector<std::int64_t> sbuf(sdispl[size]), rbuf(rdispl[size]);
-  for (int r = 0; r < size; ++r) std::copy(out[r].begin(), out[r].end(), sbuf.begin() + sdispl[r]);
-  PetscCallMPI(MPI_Alltoallv(sbuf.data(), scount.data(), sdispl.data(), MPI_INT64_T, rbuf.data(),
-                             rcount.data(), rdispl.data(), MPI_INT64_T, comm));
+  std::vector<std::int64_t> rbuf;
+  std::vector<int> rdispl;
+  PetscCall(ExchangeByRank(comm, size, out, MPI_INT64_T, &rbuf, &rdispl));
   // The local set: (global index, owner, offset), sorted by global index.
   struct Entry {
     std::int64_t gid;
@@ -212,17 +227,9 @@ PetscErrorCode BuildGatherPattern(MPI_Comm comm, const Box &box, const double *x
       if (std::isfinite(reach) && !(BoxDistance2(box, &xw[3 * (size_t)i], b, b + 3) < reach * reach)) continue;
       ask[r].insert(ask[r].end(), {xw[3 * (size_t)i], xw[3 * (size_t)i + 1], xw[3 * (size_t)i + 2], radius[i]});
     }
-  std::vector<int> scount(size), rcount(size), sdispl(size + 1, 0), rdispl(size + 1, 0);
-  for (int r = 0; r < size; ++r) scount[r] = (int)ask[r].size();
-  PetscCallMPI(MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm));
-  for (int r = 0; r < size; ++r) {
-    sdispl[r + 1] = sdispl[r] + scount[r];
-    rdispl[r + 1] = rdispl[r] + rcount[r];
-  }
-  std::vector<double> sbuf(sdispl[size]), rbuf(rdispl[size]);
-  for (int r = 0; r < size; ++r) std::copy(ask[r].begin(), ask[r].end(), sbuf.begin() + sdispl[r]);
-  PetscCallMPI(MPI_Alltoallv(sbuf.data(), scount.data(), sdispl.data(), MPI_DOUBLE, rbuf.data(), rcount.data(),
-                             rdispl.data(), MPI_DOUBLE, comm));
+  std::vector<double> rbuf;
+  std::vector<int> rdispl;
+  PetscCall(ExchangeByRank(comm, size, ask, MPI_DOUBLE, &rbuf, &rdispl));
   // The answers: every owned particle within a query's radius (all of them for a radius the
   // tree's minimum image cannot answer: infinite, or over half a periodic side), once per rank.
   KdTree tree;
