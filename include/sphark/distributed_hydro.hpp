@@ -163,6 +163,12 @@ class DistributedHydro {
   PetscErrorCode PartnerMark(const PetscInt *sources, PetscInt k, char *mark);
   PetscErrorCode SpreadMax(const int *value, const PetscInt *sources, PetscInt k, int *out,
                            std::vector<PetscInt> *touched);
+  // -ts_type mprk's buffer (src/problem/problem_mprk.cpp): mark[b] = 1 for every owned b whose
+  // kernel reaches a source a (r_ab < h_b, Hydro::scatter's relation, a itself included), the
+  // sources on any rank (sources[0..k) this rank's, owned indices), at the positions and h of
+  // the last full Rhs; mark: one per owned particle, left as it is elsewhere
+  // (src/parallel/distributed_scatter_mark.cpp). Collective.
+  PetscErrorCode ScatterMark(const PetscInt *sources, PetscInt k, char *mark);
   MPI_Comm comm() const { return comm_; }
   const StateLayout &layout() const { return layout_; }
   const HydroOptions &options() const { return opts_; }

@@ -107,9 +107,11 @@ PetscErrorCode Problem::Migrate(TS ts, Vec *Y, const MigrateOptions &o, PetscBoo
     PetscCall(PetscLogEventEnd(c.ev_migrate, 0, 0, 0, 0));
     PetscFunctionReturn(0);
   }
-  // Each particle's row, mass, ID, global index and last h to its new owner.
-  const int w = bs + 4;
+  // Each particle's row, mass, ID, global index, last h and -ts_type mprk split (or -1) to its
+  // new owner.
+  const int w = bs + 5;
   const std::vector<double> &h = c.dist->smoothing_lengths();
+  const std::vector<int> mprk_role = c.MprkRoles();
   std::vector<std::vector<double>> out(size);
   for (PetscInt a = 0; a < n; ++a) {
     std::vector<double> &o_r = out[owner[c.gid[a]]];
@@ -118,6 +120,7 @@ PetscErrorCode Problem::Migrate(TS ts, Vec *Y, const MigrateOptions &o, PetscBoo
     o_r.push_back((double)c.init.parts.id[a]);
     o_r.push_back((double)c.gid[a]);
     o_r.push_back(h[a]);
+    o_r.push_back(mprk_role.empty() ? -1.0 : (double)mprk_role[a]);
   }
   PetscCall(VecRestoreArrayRead(*Y, &y));
   std::vector<int> sc(size), rc(size), sd(size + 1, 0), rd(size + 1, 0);
@@ -142,6 +145,7 @@ PetscErrorCode Problem::Migrate(TS ts, Vec *Y, const MigrateOptions &o, PetscBoo
   if (L.HasEnergy()) own.energy.resize(m);
   if (L.HasDensity()) own.density.resize(m);
   std::vector<double> rows((size_t)m * bs), h_new(m);
+  std::vector<int> role_new(m);
   c.gid.resize(m);
   for (PetscInt i = 0; i < m; ++i) {
     const double *e = &rbuf[(size_t)order[i] * w];
@@ -156,6 +160,7 @@ PetscErrorCode Problem::Migrate(TS ts, Vec *Y, const MigrateOptions &o, PetscBoo
     own.parts.id[i] = (std::int64_t)e[bs + 1];
     c.gid[i] = (std::int64_t)e[bs + 2];
     h_new[i] = e[bs + 3];
+    role_new[i] = (int)e[bs + 4];
   }
   c.init = std::move(own);
   // A clean restart of the TS at the same time, step number and step size on the new Vec.
@@ -186,6 +191,7 @@ PetscErrorCode Problem::Migrate(TS ts, Vec *Y, const MigrateOptions &o, PetscBoo
   PetscCall(TSSetTimeStep(ts, dt));
   PetscCall(TSSetStepNumber(ts, step));
   PetscCall(c.SetSplits());
+  if (!mprk_role.empty()) PetscCall(c.RestoreMprkSplits(ts, role_new));  // the same classes and step
   PetscCall(c.SetFieldTolerances());
   if (c.coloured_jacobian.attached())  // its rows are the new owned particles'
     PetscCall(c.coloured_jacobian.Attach(ts, &c.hydro, c.dist.get(), m * bs));

@@ -99,10 +99,12 @@ struct Problem::Impl {
   PetscInt momentum_step = -1;
   Rejection rejected;
   // PETSc's TSMPRK (problem_mprk.cpp): the particles of the "slow", "slowbuffer" and "fast"
-  // splits (fixed over a run), their index sets, a full-length scratch F, the rows computed.
+  // splits (fixed over a run; this rank's), their index sets, a full-length scratch F, the rows
+  // computed (info: counts summed over the ranks, classes this rank's particles').
   struct MprkSplit {
     std::vector<int> given;          // SetMprkClasses (0 slow, 1 fast); empty: from the CFL steps
     std::vector<PetscInt> rows[3];   // slow (no fast particle within two list hops), buffer, fast
+    std::int64_t total[3] = {0, 0, 0};  // rows of each split on all ranks
     IS is[3] = {nullptr, nullptr, nullptr};
     std::vector<double> f;
     ProblemMprkSplit info;
@@ -139,6 +141,13 @@ struct Problem::Impl {
   // given classes), their right-hand sides, the fixed step. Refuses what it cannot run.
   PetscErrorCode SetMprkSplits(TS ts);
   PetscErrorCode MprkRhs(int split, Vec U, Vec F);
+  // The splits' index sets over this rank's rows, their functions and the step (collective).
+  PetscErrorCode InstallMprkSplits(TS ts);
+  // Each owned particle's split (0 slow, 1 buffer, 2 fast) while -ts_type mprk runs, else
+  // empty; RestoreMprkSplits sets the splits again from them after a migration (collective).
+  std::vector<int> MprkRoles() const;
+  PetscErrorCode RestoreMprkSplits(TS ts, const std::vector<int> &role);
+  PetscErrorCode AnyRank(bool cond, bool *any) const;  // cond on some rank (collective)
   // The step limit of TSMPRK from the stable steps of the last CFL evaluation: the slow rows'
   // smallest, and ratio times the fast rows' smallest (their substeps).
   PetscErrorCode MprkStepLimit(double *dt);
