@@ -23,7 +23,10 @@
 //   * The coloured Jacobian (-sph_implicit_jacobian coloring) on the distributed matrix: a
 //     backward-Euler run takes the one-rank Newton and linear iterations and ends where it ends.
 //   * `sphark relax` (RelaxGlass on a communicator) ends where one rank ends.
-//   * What does not run in parallel yet (-ts_type kdkbins) is refused with a message.
+//   * PETSc's TSMPRK on two classes (-ts_type mprk): the same classes (every particle's, in
+//     global order), the same buffer and split sizes, the same rows of F computed, and final
+//     states as above; a migration carries the splits (the advection with fixed classes).
+//   * What does not run in parallel yet (-ts_type mri) is refused with a message.
 #include <gtest/gtest.h>
 #include <petscts.h>
 
@@ -36,6 +39,7 @@
 #include <utility>
 #include <vector>
 
+#include "parallel/gather.hpp"
 #include "sphark/distributed_hydro.hpp"
 #include "sphark/glass.hpp"
 #include "sphark/problem.hpp"
@@ -318,7 +322,18 @@ struct Final {
   sphark::TimeBinStats bins;
   PetscInt newton = 0, linear = 0;  // the TS's nonlinear (SNES) and linear (KSP) iterations
   PetscInt colours = 0;             // the coloured Jacobian's colours (0 without it)
+  sphark::ProblemMprkSplit mprk;    // -ts_type mprk: its splits (ratio 0 without it) ...
+  std::vector<double> mprk_class;   // ... and every particle's class in global order (1 fast)
 };
+
+// This rank's values (one per owned particle) of every particle in global order. Collective.
+std::vector<double> GlobalOrder(MPI_Comm comm, const sphark::Problem &problem, const std::vector<int> &mine) {
+  std::vector<double> v(mine.begin(), mine.end());
+  int size;
+  MPI_Comm_size(comm, &size);
+  if (size > 1) EXPECT_EQ(sphark::GatherGlobalOrder(comm, problem.global_indices(), 1, &v), 0);
+  return v;
+}
 
 // `sphark run -options_file options/SCENE.opts EXTRA` through a Problem on comm: the final
 // state of every particle in global order.
@@ -351,6 +366,8 @@ void Run(MPI_Comm comm, const std::string &scene, const std::string &extra, Fina
     PetscInt evaluations, rebuilds;
     problem.ColouringStats(&evaluations, &out->colours, &rebuilds);
   }
+  out->mprk = problem.mprk_split();
+  if (out->mprk.ratio > 0) out->mprk_class = GlobalOrder(comm, problem, out->mprk.classes);
   sphark::ProblemStateView view;
   ASSERT_EQ(problem.ViewState(Y, &view), 0);
   out->x = view.parts.x;
@@ -439,6 +456,27 @@ void CompareRuns(const std::string &scene, const std::string &extra, bool round_
                       scene.c_str(), k, (long long)many.bins.particle_updates, (long long)many.bins.woken,
                       (long long)one.bins.particle_updates, (long long)one.bins.woken);
       }
+      // TSMPRK: the same classes particle by particle, the same splits and rows of F computed.
+      EXPECT_EQ(one.mprk.ratio, many.mprk.ratio) << scene << " on " << k << " ranks";
+      if (one.mprk.ratio > 0) {
+        EXPECT_EQ(one.mprk_class, many.mprk_class) << scene << ": the classes differ on " << k << " ranks";
+        EXPECT_EQ(one.mprk.slow, many.mprk.slow) << scene << " on " << k << " ranks";
+        EXPECT_EQ(one.mprk.buffer, many.mprk.buffer) << scene << " on " << k << " ranks";
+        EXPECT_EQ(one.mprk.fast, many.mprk.fast) << scene << " on " << k << " ranks";
+        EXPECT_EQ(one.mprk.updates, many.mprk.updates) << scene << " on " << k << " ranks";
+        // The step is r min_a dt_a: h, hence dt_a, agrees to the h tolerance (1e-13), not bit for bit.
+        EXPECT_NEAR(many.mprk.dt, one.mprk.dt, 1e-12 * one.mprk.dt) << scene << " on " << k << " ranks";
+        size_t same = 0;
+        for (size_t a = 0; a < one.mprk_class.size() && a < many.mprk_class.size(); ++a)
+          same += one.mprk_class[a] == many.mprk_class[a];
+        if (WorldRank() == 0)
+          std::printf("  run %-12s %d ranks, mprk: slow %lld / buffer %lld / fast %lld, %lld particle updates, "
+                      "%zu of %zu classes as on one rank (one rank: %lld / %lld / %lld, %lld)\n",
+                      scene.c_str(), k, (long long)many.mprk.slow, (long long)many.mprk.buffer,
+                      (long long)many.mprk.fast, (long long)many.mprk.updates, same, one.mprk_class.size(),
+                      (long long)one.mprk.slow, (long long)one.mprk.buffer, (long long)one.mprk.fast,
+                      (long long)one.mprk.updates);
+      }
       if (iterations) {  // the same Newton and linear iterations (PC and Jacobian as one rank's)
         EXPECT_EQ(one.newton, many.newton) << scene << " Newton iterations on " << k << " ranks";
         EXPECT_EQ(one.linear, many.linear) << scene << " linear iterations on " << k << " ranks";
@@ -506,6 +544,18 @@ TEST(Parallel, KdkSwitchesSedov2DIndependentOfRanks) {
 // velocity gradient come from its owner (a ghost's own gather set is cut at the layer's edge).
 // The shipped files options/gresho.opts (Wendland C4, ARKODE at 1e-2) and options/kh2d.opts
 // (quintic, Balsara, -ts_type auto choosing ARKODE at 1e-3), shortened.
+// PETSc's TSMPRK on two classes (-ts_type mprk, src/problem/problem_mprk.cpp): the classes
+// from the stable steps at the start, the buffer two hops around the fast class, every split's
+// rows through DistributedHydro::RhsActive. Sedov 3-D (fast centre, buffer shell, slow rest)
+// with 2a22, and Sedov 2-D with 2a32 (ratio 3) and p2 (every slow particle in one split).
+TEST(Parallel, MprkSedov3DIndependentOfRanks) {
+  CompareRuns("sedov3d", "-scene_n 12 -ts_max_time 0.02 -ts_type mprk -sph_cfl 0.3");
+}
+TEST(Parallel, MprkSedov2DIndependentOfRanks) {
+  CompareRuns("sedov2d", "-scene_n 32 -ts_max_time 0.01 -ts_type mprk -ts_mprk_type 2a32 -sph_cfl 0.3");
+  CompareRuns("sedov2d", "-scene_n 32 -ts_max_time 0.01 -ts_type mprk -ts_mprk_type p2 -sph_cfl 0.3");
+}
+
 TEST(Parallel, IadGreshoIndependentOfRanks) { CompareRuns("gresho", "-scene_n 16 -ts_max_time 0.3"); }
 TEST(Parallel, IadKelvinHelmholtzIndependentOfRanks) { CompareRuns("kh2d", "-scene_n 16 -ts_max_time 0.2"); }
 
@@ -604,6 +654,12 @@ void Advect(MPI_Comm comm, const char *type, double cfl, std::vector<double> *fi
   ASSERT_EQ(problem.SetPhysics(ho), 0);
   ASSERT_EQ(problem.SetParticles(s), 0);
   ASSERT_EQ(problem.SetUp(), 0);
+  const bool mprk = std::strcmp(type, TSMPRK) == 0;
+  if (mprk) {  // uniform stable steps: fixed classes, the particles first at 1/4 <= x < 1/2 fast
+    std::vector<int> cls;
+    for (auto g : problem.global_indices()) cls.push_back(g >= n / 4 && g < n / 2);
+    ASSERT_EQ(problem.SetMprkClasses(cls), 0);
+  }
   Vec Y;
   TS ts;
   ASSERT_EQ(problem.CreateState(&Y), 0);
@@ -636,7 +692,9 @@ void Advect(MPI_Comm comm, const char *type, double cfl, std::vector<double> *fi
     PetscBool moved = PETSC_FALSE;
     if (size > 1) {
       ASSERT_EQ(problem.Migrate(ts, &Y, mo, &moved), 0);
-    } else {  // the same restart as a migration's
+    } else if (!mprk) {  // the same restart as a migration's (TSMPRK: one step, a fixed step
+                         // and no history, so a restart changes nothing; its splits are the
+                         // Problem's, set again by Migrate only)
       PetscReal t, dt;
       PetscInt step;
       TSGetTime(ts, &t), TSGetTimeStep(ts, &dt), TSGetStepNumber(ts, &step);
@@ -699,6 +757,7 @@ void MigrationMatchesOneRank(const char *type, double cfl) {
 
 TEST(Parallel, MigrationConservesAndMatchesOneRank) { MigrationMatchesOneRank(TSRK, 0); }
 TEST(Parallel, KdkMigrationConservesAndMatchesOneRank) { MigrationMatchesOneRank("kdkbins", 0.25); }
+TEST(Parallel, MprkMigrationConservesAndMatchesOneRank) { MigrationMatchesOneRank(TSMPRK, 0); }
 
 // What does not run on more than one rank yet says so (on every rank), and does not hang.
 TEST(Parallel, RefusesWhatIsNotDistributedYet) {
