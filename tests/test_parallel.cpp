@@ -30,8 +30,8 @@
 //     three classes (a wake-up redo in the first) ends where one rank ends, with the same slow,
 //     fast and redone steps, woken particles and particle updates per class; a migrating run
 //     matches one rank's as the other types do.
-//   * What does not run in parallel yet (IMEX-MRI: -ts_type mri with implicit physics) is
-//     refused with a message.
+//   * IMEX-MRI (-ts_type mri with implicit conduction): Sedov 3-D ends where one rank ends, to
+//     the run's own rounding sensitivity (its Newton solves amplify the h solve's stopping point).
 #include <gtest/gtest.h>
 #include <petscts.h>
 
@@ -582,6 +582,16 @@ TEST(Parallel, MriSedov3DIndependentOfRanks) {
 TEST(Parallel, MriThreeClassesSedov3DIndependentOfRanks) {
   CompareRuns("sedov3d", "-scene_n 12 -ts_max_time 0.05 -ts_type mri -sph_cfl 0.3 -mr_classes 3 -mr_ratio 3");
 }
+// IMEX-MRI: implicit conduction in the slowest class (the IFunction's frozen geometry from the
+// current positions, its Newton-Krylov solves on the distributed Vec). The Newton iterations
+// amplify the h solve's stopping point: one rank at -sph_h_tol 2e-14 instead of 1e-13 moves v by
+// 3.9e-11, and 2 and 3 ranks by 2.7e-11 and 2.3e-11, so the comparison is round-off limited.
+TEST(Parallel, ImexMriSedov3DIndependentOfRanks) {
+  CompareRuns("sedov3d",
+              "-scene_n 12 -ts_max_time 0.02 -ts_type mri -sph_cfl 0.3 -sph_conductivity 0.05 "
+              "-sph_implicit_geometry current",
+              true);
+}
 // MultirateMRI on DistributedActivePhysics with owners chosen here: x slabs of the periodic
 // cube (halves on 2 ranks, halves and a rank that owns nothing on 3, thirds and an empty rank on
 // 4), a hot spot (e 100 times the rest, 8 particles) just below x = 1/2, so that one rank holds every fast
@@ -939,32 +949,5 @@ TEST(Parallel, MigrationConservesAndMatchesOneRank) { MigrationMatchesOneRank(TS
 TEST(Parallel, KdkMigrationConservesAndMatchesOneRank) { MigrationMatchesOneRank("kdkbins", 0.25); }
 TEST(Parallel, MriMigrationConservesAndMatchesOneRank) { MigrationMatchesOneRank("mri", 0.3, true); }
 TEST(Parallel, MprkMigrationConservesAndMatchesOneRank) { MigrationMatchesOneRank(TSMPRK, 0); }
-
-// What does not run on more than one rank yet says so (on every rank), and does not hang.
-TEST(Parallel, RefusesWhatIsNotDistributedYet) {
-  if (WorldSize() < 2) GTEST_SKIP() << "needs 2 ranks";
-  ASSERT_EQ(PetscOptionsClear(nullptr), 0);
-  const std::string file = std::string(SPHARK_SOURCE_DIR) + "/options/diffusion1d.opts";
-  ASSERT_EQ(PetscOptionsInsertFile(PETSC_COMM_SELF, nullptr, file.c_str(), PETSC_TRUE), 0);
-  ASSERT_EQ(PetscOptionsInsertString(nullptr, "-ts_type mri"), 0);
-  sphark::Problem problem(PETSC_COMM_WORLD);
-  ASSERT_EQ(problem.SetFromOptions(), 0);
-  ASSERT_EQ(problem.SetPhysicsFromOptions(), 0);
-  char name[64] = "";
-  PetscBool set;
-  ASSERT_EQ(PetscOptionsGetString(nullptr, nullptr, "-scene", name, sizeof name, &set), 0);
-  ASSERT_EQ(problem.SetScene(name), 0);
-  ASSERT_EQ(problem.SetParticlesFromScene(), 0);
-  ASSERT_EQ(problem.SetUp(), 0);
-  Vec Y;
-  TS ts;
-  ASSERT_EQ(problem.CreateState(&Y), 0);
-  ASSERT_EQ(TSCreate(PETSC_COMM_WORLD, &ts), 0);
-  ASSERT_EQ(problem.SetUpTS(ts, Y), 0);
-  EXPECT_NE(TSSetFromOptions(ts), 0);  // IMEX-MRI (rate classes with implicit physics): one rank only
-  TSDestroy(&ts);
-  VecDestroy(&Y);
-  PetscOptionsClear(nullptr);
-}
 
 }  // namespace

@@ -5,7 +5,7 @@
 // on one rank, SetMultiratePhysics(ts, physics) on several (sphark::Problem does both); the TS
 // RHS function is not called. On several ranks the state is the owned rows, the classes and
 // steps those of one rank (include/sphark/multirate.hpp); a migration (TSReset) sets it up
-// again; IMEX-MRI runs on one rank only. Exact final time MATCHSTEP (the slow
+// again; IMEX-MRI's implicit stages run on the distributed Vec through the TS's IFunction. Exact final time MATCHSTEP (the slow
 // steps land on the end time); no interpolation, no rollback (TSEvent), no IFunction.
 //
 // Options (in -help under "Multirate (MRIStep) options"): -mr_classes, -mr_levels, -mr_ratio, -mr_limiter,
@@ -90,10 +90,6 @@ PetscErrorCode TSStep_Mri(TS ts) {
   PetscCall(PetscObjectStateGet((PetscObject)ts->vec_sol, &state));
   if (!m->ready || m->wrapped != ts->vec_sol) {
     if (ImplicitOn(m)) {
-      PetscCheck(!m->physics, PetscObjectComm((PetscObject)ts), PETSC_ERR_SUP,
-                 "-ts_type mri with implicit physics (IMEX-MRI: -sph_conductivity, -sph_viscosity, "
-                 "-sph_cooling_rate) runs on one MPI rank only for now: use -ts_type arkode (IMEX "
-                 "ARKStep) on several ranks, or one rank");
       TSIFunction ifunction = nullptr;
       PetscCall(TSGetIFunction(ts, nullptr, &ifunction, nullptr));
       PetscCheck(ifunction, PetscObjectComm((PetscObject)ts), PETSC_ERR_ORDER,
@@ -192,7 +188,7 @@ PetscErrorCode TSView_Mri(TS ts, PetscViewer viewer) {
                                      m->opts.imex_coupling));
     PetscCall(internal::ImplicitStagesView(&m->stages, viewer));
     if (m->ready) {
-      const MultirateStats s = Total(m);  // (one rank: IMEX-MRI)
+      const MultirateStats s = Total(m);
       PetscCall(PetscViewerASCIIPrintf(viewer,
                                        "  implicit part: %lld evaluations, %lld Newton and %lld "
                                        "Krylov iterations, %lld Newton failures\n",

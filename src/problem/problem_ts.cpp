@@ -401,14 +401,6 @@ PetscErrorCode Impl::CompleteForType(TS t) {
   PetscCall(TSGetType(t, &type));
   if (completed && completed_type == type) PetscFunctionReturn(0);
   PetscCall(CheckTSTypeSupported(t));
-  if (dist) {  // what does not run on more than one rank yet, refused by name
-    PetscBool mri;
-    PetscCall(PetscObjectTypeCompare((PetscObject)t, "mri", &mri));
-    PetscCheck(!(mri && implicit.active()), comm, PETSC_ERR_SUP,
-               "-ts_type mri with implicit physics (IMEX-MRI: -sph_conductivity, -sph_viscosity, "
-               "-sph_cooling_rate) runs on one MPI rank only for now: use -ts_type arkode (IMEX "
-               "ARKStep) on several ranks, or one rank");
-  }
   PetscCall(SetMultirateHydro(t, &hydro));  // -ts_type mri steps the physics itself
   if (dist) {  // kdkbins and mri on the ranks: their physics; ghosts within the wake-up's reach
     PetscBool kdk;
