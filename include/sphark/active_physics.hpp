@@ -99,6 +99,23 @@ class HydroActivePhysics : public ActivePhysics {
   std::vector<int> source_value_;
 };
 
+// The time-step limiter's fixed point over the pairs of F (Saitoh & Makino 2009, ApJ 697, L99;
+// ActivePhysics::PartnerMax): the levels of the candidates (owned indices, each below
+// finest - delta; finest the finest level of all, over the ranks) raised until
+// level_a >= level_b - delta for every candidate a and pair partner b. The least such levels,
+// whatever the order of the raises, so the same on any number of ranks. A particle at
+// finest - delta or above is never raised (no partner is finer than finest); after the first
+// sweep only the candidates paired with one just raised are asked again, whether or not the last
+// sweep asked them (the others' partner maxima are unchanged). level: one per owned particle
+// (n); scratch: kept between calls. Collective.
+struct LimiterScratch {
+  std::vector<PetscInt> limited, raised;
+  std::vector<int> partner;
+  std::vector<char> mark;
+};
+PetscErrorCode LimiterFixedPoint(ActivePhysics &physics, int delta, int finest, const std::vector<PetscInt> &candidates,
+                                 int *level, PetscInt n, LimiterScratch *scratch);
+
 // The pair relation of the reductions, over a Hydro's lists (its wrapped positions and h of the
 // last evaluation): fn(b) for every b in a's list with r_ab < max(h_a, h_b), b != a.
 template <class Fn>

@@ -241,9 +241,8 @@ class MultirateMRI {
   std::vector<std::vector<PetscInt>> rows_;     // rows of each class in use
   std::vector<std::vector<PetscInt>> rows_ge_;  // rows of the classes in use >= d
   std::vector<std::int64_t> count_, count_ge_;  // the same counted over all ranks
-  std::vector<PetscInt> limited_, raised_;      // the limiter's: particles asked about, raised
-  std::vector<int> partner_;                    // the fastest level among each one's partners
-  std::vector<char> mark_;                      // the partners of the raised ones
+  std::vector<PetscInt> candidates_;            // the limiter's: the particles it may raise
+  LimiterScratch limiter_;                      // and its working arrays
   std::vector<double> h_;         // the step of each class in use
   std::vector<double> dt_;        // stable step per particle at the last classification
   std::vector<double> dt_start_;  // the same at the start of the current step (for a redo)

@@ -106,13 +106,11 @@ class TimeBinKDK {
   std::vector<int> listed_;       // the level whose members a is among
   void Relist(PetscInt a);        // moves a into the members of level_[a]
   std::vector<PetscInt> active_;     // the particles due at the current tick, by index
-  std::vector<int> partner_;         // the limiter: the fastest level among each active one's neighbours
   std::vector<int> demand_;          // the wake-up: the fastest active neighbour's level (INT_MIN: none)
   std::vector<int> floor_;           // the wake-up: the level a source must exceed to wake b (INT_MAX: none)
   std::vector<PetscInt> candidates_; // the limiter: the active ones it may raise (below L_max - delta)
   std::vector<PetscInt> limited_;    // the active ones the limiter or the wake-up still asks about
-  std::vector<PetscInt> raised_;     // the limiter: the ones its last sweep raised
-  std::vector<char> mark_;           // the limiter: the partners of those
+  LimiterScratch limiter_;           // the limiter's working arrays
   std::vector<PetscInt> touched_;    // the particles whose demand_ was set
   TimeBinStats stats_;
 };

@@ -35,6 +35,34 @@ PetscErrorCode HydroActivePhysics::PartnerMax(const int *value, const PetscInt *
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode LimiterFixedPoint(ActivePhysics &physics, int delta, int finest, const std::vector<PetscInt> &candidates,
+                                 int *level, PetscInt n, LimiterScratch *s) {
+  PetscFunctionBeginUser;
+  s->limited = candidates;
+  for (;;) {
+    const PetscInt m = (PetscInt)s->limited.size();
+    s->partner.resize(m);
+    PetscCall(physics.PartnerMax(level, s->limited.data(), m, s->partner.data()));
+    s->raised.clear();
+    for (PetscInt i = 0; i < m; ++i) {
+      const PetscInt a = s->limited[i];
+      if (s->partner[i] != INT_MIN && s->partner[i] - delta > level[a]) {
+        level[a] = s->partner[i] - delta;
+        s->raised.push_back(a);
+      }
+    }
+    int changed = !s->raised.empty();
+    PetscCall(physics.MaxOverRanks(&changed, 1));
+    if (!changed) break;
+    s->mark.assign(n, 0);
+    PetscCall(physics.PartnerMark(s->raised.data(), (PetscInt)s->raised.size(), s->mark.data()));
+    s->limited.clear();
+    for (PetscInt a : candidates)
+      if (s->mark[a] && level[a] < finest - delta) s->limited.push_back(a);
+  }
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode HydroActivePhysics::PartnerMark(const PetscInt *sources, PetscInt k, char *mark) {
   PetscFunctionBeginUser;
   for (PetscInt i = 0; i < k; ++i) ForEachPartner(*hydro_, sources[i], [&](PetscInt b) { mark[b] = 1; });

@@ -397,40 +397,17 @@ PetscErrorCode MultirateMRI::StableSteps(const double *y) {
 // level_a >= level_b - limiter for every pair. Both give the least levels above the assigned
 // ones that meet every pair's bound, whatever the order of the raises: the same levels on any
 // number of ranks, and on one rank those of LimitLevels over Hydro::scatter's lists (the same
-// pairs). A particle at the finest level less the limiter is never raised (no partner is finer
-// than the finest level), so only the others are asked about; after the first sweep only the
-// partners of the ones just raised (the others' partner maxima are unchanged).
+// pairs); LimiterFixedPoint.
 PetscErrorCode MultirateMRI::LimitLevels() {
   PetscFunctionBeginUser;
   const int delta = (int)opts_.limiter;
   int finest = INT_MIN;
   for (int l : level_) finest = std::max(finest, l);
   PetscCall(phys_->MaxOverRanks(&finest, 1));
-  limited_.clear();
+  candidates_.clear();
   for (PetscInt a = 0; a < (PetscInt)level_.size(); ++a)
-    if (level_[a] < finest - delta) limited_.push_back(a);
-  for (;;) {
-    const PetscInt m = (PetscInt)limited_.size();
-    partner_.resize(m);
-    PetscCall(phys_->PartnerMax(level_.data(), limited_.data(), m, partner_.data()));
-    raised_.clear();
-    for (PetscInt i = 0; i < m; ++i) {
-      const PetscInt a = limited_[i];
-      if (partner_[i] != INT_MIN && partner_[i] - delta > level_[a]) {
-        level_[a] = partner_[i] - delta;
-        raised_.push_back(a);
-      }
-    }
-    int changed = !raised_.empty();
-    PetscCall(phys_->MaxOverRanks(&changed, 1));
-    if (!changed) break;
-    mark_.assign(level_.size(), 0);
-    PetscCall(phys_->PartnerMark(raised_.data(), (PetscInt)raised_.size(), mark_.data()));
-    // Every partner of a raised one, whether or not the last sweep asked about it.
-    limited_.clear();
-    for (PetscInt a = 0; a < (PetscInt)level_.size(); ++a)
-      if (mark_[a] && level_[a] < finest - delta) limited_.push_back(a);
-  }
+    if (level_[a] < finest - delta) candidates_.push_back(a);
+  PetscCall(LimiterFixedPoint(*phys_, delta, finest, candidates_, level_.data(), (PetscInt)level_.size(), &limiter_));
   PetscFunctionReturn(0);
 }
 

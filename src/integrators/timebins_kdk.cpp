@@ -102,43 +102,16 @@ PetscErrorCode TimeBinKDK::NewSteps(const std::vector<PetscInt> &active) {
     while (level < L && now_ % LevelTicks(level, L) != 0) ++level;
     level_[a] = level;
   }
-  // Limiter: no active particle more than delta levels slower than a neighbour, at the
-  // neighbours' levels as they stand (the active ones' just set, the others' current).
-  // No partner is finer than the finest level of all, L_max (the sweeps raise levels to at most
-  // L_max - delta): a particle at L_max - delta or above is never raised, so the sweeps ask only
-  // about the others; and a sweep after the first only about the partners of the ones the last
-  // sweep raised (the others' partner maxima are those of the last sweep, which they meet): the
-  // same levels as sweeping all of them, in fewer pair visits. The partners of the raised ones
-  // are asked whether or not the last sweep asked them (a particle the first sweep left alone
-  // can be raised by a partner the second raised).
+  // Limiter: no active particle more than delta levels slower than a pair partner, at the
+  // partners' levels as they stand (the active ones' just set, the others' current), to its
+  // fixed point (LimiterFixedPoint).
   int finest_all = INT_MIN;
   for (int l : level_) finest_all = std::max(finest_all, l);
   PetscCall(phys_->MaxOverRanks(&finest_all, 1));
   candidates_.clear();
   for (PetscInt a : active)
     if (level_[a] < finest_all - delta) candidates_.push_back(a);
-  limited_ = candidates_;
-  for (int changed = 1; changed;) {
-    const PetscInt m = (PetscInt)limited_.size();
-    partner_.resize(m);
-    PetscCall(phys_->PartnerMax(level_.data(), limited_.data(), m, partner_.data()));
-    raised_.clear();
-    for (PetscInt i = 0; i < m; ++i) {
-      const PetscInt a = limited_[i];
-      if (partner_[i] != INT_MIN && partner_[i] - delta > level_[a]) {
-        level_[a] = partner_[i] - delta;
-        raised_.push_back(a);
-      }
-    }
-    changed = !raised_.empty();
-    PetscCall(phys_->MaxOverRanks(&changed, 1));
-    if (!changed) break;
-    mark_.assign(level_.size(), 0);
-    PetscCall(phys_->PartnerMark(raised_.data(), (PetscInt)raised_.size(), mark_.data()));
-    limited_.clear();
-    for (PetscInt a : candidates_)
-      if (mark_[a] && level_[a] < finest_all - delta) limited_.push_back(a);
-  }
+  PetscCall(LimiterFixedPoint(*phys_, delta, finest_all, candidates_, level_.data(), (PetscInt)level_.size(), &limiter_));
   // The start of the time line: every particle on the finest level in use (-kdk_fine_start).
   // The levels of the initial state know nothing of the forces to come: next to a hot region the
   // limiter's cascade let each ring of cold particles take 4 times the step of the ring inside
