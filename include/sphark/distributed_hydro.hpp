@@ -237,6 +237,8 @@ class DistributedHydro {
   // ghosts' accelerations first from their owners (the switch's div a). Nothing without an
   // evolving switch. Collective.
   PetscErrorCode SwitchRates(const PetscInt *set, PetscInt k);
+  // The ghosts' h, rho and Omega from their owners (after the owners' h solve). Collective.
+  PetscErrorCode BroadcastDensities();
 
   MPI_Comm comm_ = MPI_COMM_NULL;
   int rank_ = 0, size_ = 1;

@@ -102,19 +102,7 @@ PetscErrorCode DistributedHydro::RhsActive(const double *y, const PetscInt *acti
     for (PetscInt i = 0; i < n_own_; ++i)
       if (mark_own_[i]) h_own_[i] = aux.h[owned_local_[i]];
     // The ghosts' h, rho, Omega from their owners (the marked ones were just solved).
-    send3_.resize(3 * (size_t)n_own_);
-    for (PetscInt i = 0; i < n_own_; ++i) {
-      const PetscInt l = owned_local_[i];
-      send3_[3 * (size_t)i] = aux.h[l];
-      send3_[3 * (size_t)i + 1] = aux.rho[l];
-      send3_[3 * (size_t)i + 2] = aux.omega[l];
-    }
-    PetscCall(Broadcast(unit3_, send3_.data(), recv3_.data()));
-    for (PetscInt l = 0; l < n_loc_; ++l) {
-      aux.h[l] = recv3_[3 * (size_t)l];
-      aux.rho[l] = recv3_[3 * (size_t)l + 1];
-      aux.omega[l] = recv3_[3 * (size_t)l + 2];
-    }
+    PetscCall(BroadcastDensities());
     // The marked local set (this rank's pairs) and the owned ones solved here (their switch
     // factors are read by the other ranks' pairs).
     for (PetscInt i = 0; i < n_own_; ++i)

@@ -141,6 +141,25 @@ PetscErrorCode DistributedHydro::Broadcast(MPI_Datatype unit, const void *root, 
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode DistributedHydro::BroadcastDensities() {
+  PetscFunctionBeginUser;
+  HydroAuxiliaries &aux = local_->ghosted_aux();
+  send3_.resize(3 * (size_t)n_own_);
+  for (PetscInt i = 0; i < n_own_; ++i) {
+    const PetscInt l = owned_local_[i];
+    send3_[3 * (size_t)i] = aux.h[l];
+    send3_[3 * (size_t)i + 1] = aux.rho[l];
+    send3_[3 * (size_t)i + 2] = aux.omega[l];
+  }
+  PetscCall(Broadcast(unit3_, send3_.data(), recv3_.data()));
+  for (PetscInt l = 0; l < n_loc_; ++l) {
+    aux.h[l] = recv3_[3 * (size_t)l];
+    aux.rho[l] = recv3_[3 * (size_t)l + 1];
+    aux.omega[l] = recv3_[3 * (size_t)l + 2];
+  }
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode DistributedHydro::SwitchRates(const PetscInt *set, PetscInt k) {
   PetscFunctionBeginUser;
   if (!(layout_.HasAlpha() || layout_.HasAlphaU()) || opts_.static_medium) PetscFunctionReturn(0);
@@ -313,19 +332,7 @@ PetscErrorCode DistributedHydro::Evaluate(const double *y, double *f, bool force
   }
   // The ghosts' h, rho, Omega from their owners.
   HydroAuxiliaries &aux = local_->ghosted_aux();
-  send3_.resize(3 * (size_t)n_own_);
-  for (PetscInt i = 0; i < n_own_; ++i) {
-    const PetscInt l = owned_local_[i];
-    send3_[3 * (size_t)i] = aux.h[l];
-    send3_[3 * (size_t)i + 1] = aux.rho[l];
-    send3_[3 * (size_t)i + 2] = aux.omega[l];
-  }
-  PetscCall(Broadcast(unit3_, send3_.data(), recv3_.data()));
-  for (PetscInt l = 0; l < n_loc_; ++l) {
-    aux.h[l] = recv3_[3 * (size_t)l];
-    aux.rho[l] = recv3_[3 * (size_t)l + 1];
-    aux.omega[l] = recv3_[3 * (size_t)l + 2];
-  }
+  PetscCall(BroadcastDensities());
   PetscErrorCode ierr = n_loc_ > 0 ? local_->GhostedState(y_loc_.data(), owned_local_.data(), n_own_) : 0;
   PetscCall(Agree(ierr, "The equation of state"));
   if (opts_.av_switch != ViscositySwitch::kNone) {  // the ghosts' switch factors (x alpha)
